@@ -41,7 +41,7 @@ import typing
 
 from snake_driver.commands import step_limit
 from snake_driver.protocols import line_time_s, max_frame_rate_hz, ProtocolError
-from snake_driver.protocols import Protocol, Query, QueryResult
+from snake_driver.protocols import Protocol, Query, QueryResult, StaleReply
 from snake_gait.validation import in_range
 
 # How far ahead of the line's real pace the writer may run (s): the UART's buffer absorbs it,
@@ -50,6 +50,9 @@ _PACING_SLACK_S = 0.005
 # A real controller that was reset reads pulses again once re-initialised; one that still
 # reads none after this many re-initialisations in a row is not answering for real.
 _MAX_RESETS_IN_ROW = 3
+# What a half-duplex query leaves for the servo to start its reply, beyond the bytes' line
+# time (our allowance: the LX-16A bus protocol manual gives no response time).
+_REPLY_ALLOWANCE_S = 0.002
 
 
 @dataclasses.dataclass(frozen=True)
@@ -206,6 +209,11 @@ class ServoLink:
         self._sent_q: list[float | None] = [None] * n
         self._readback: list[float | None] = [None] * n
         self._readback_t: float | None = None
+        # Per channel: when the query of its last read-back was sent (the servo answered
+        # about a moment after that); the last moving-state reply as (query sent, moving).
+        self._readback_asked_t: list[float] = [-1e9] * n
+        self._moving: tuple[float, bool] | None = None
+        self._next_settle_t = 0.0
         self._ser: typing.Any = None    # the open serial.Serial (or the test's fake)
         self._was_up = False
         self._state = 'connecting'
@@ -217,6 +225,7 @@ class ServoLink:
         self._released = False
         self._reinit = False
         self._shutdown_release: bool | None = None
+        self._eased = False
         self._events: collections.deque[tuple[str, str]] = collections.deque(maxlen=200)
         # (t, bytes) of frames sent; of all writes
         self._frame_log: collections.deque[tuple[float, int]] = collections.deque(maxlen=4096)
@@ -224,9 +233,12 @@ class ServoLink:
         self._pending: list[typing.Any] | None = None     # [query, sent_t, buffer]
         self._query_queue: list[Query] = []
         self._next_query_t = 0.0
+        self._last_query_t = -1e9
+        self._query_deferred = False
         self._next_frame_t = 0.0
         self._line_free_t = 0.0
         self._last_frame_t = -1e9
+        self._last_move_t = -1e9
         self._missed_in_row = 0
         self._resets_in_row = 0
         self._thread = threading.Thread(target=self._run, name='snake_driver.link',
@@ -331,7 +343,8 @@ class ServoLink:
         if self._thread.is_alive():
             with self._lock:
                 self._shutdown_release = bool(release)
-            reached = self._finished.wait(timeout_s)
+            # Finished is also set when the link went down first: then nothing was eased.
+            reached = self._finished.wait(timeout_s) and self._eased
         self.stop()
         return reached
 
@@ -478,7 +491,7 @@ class ServoLink:
             self._sent_q = sent
             self._counters['frames'] += 1
             self._frame_log.append((self._clock(), len(data)))
-        self._last_frame_t = self._clock()
+        self._last_frame_t = self._last_move_t = self._clock()
         self._reinit = False
 
     def _close(self) -> None:
@@ -559,24 +572,78 @@ class ServoLink:
         # when it was queued: release only after that move has had its move time.
         move_end_t = max(self._last_frame_t, self._line_free_t) + self.move_time_ms / 1000.0
         if self._shutdown_release is not None and self._reached() and \
+                now >= move_end_t + _PACING_SLACK_S and not self._settled():
+            self._ask_settled(now)
+        elif self._shutdown_release is not None and self._reached() and \
                 now >= move_end_t + _PACING_SLACK_S:
             if self._shutdown_release and self.protocol.has_release:
                 self._write(self.protocol.encode_release(self.channels), now)
                 with self._lock:
                     self._released = True
+            self._eased = True
             # Closing the port could drop bytes still on their way out: let them go first.
             self._stop.wait(max(0.0, self._line_free_t - self._clock()) + 0.02)
             return True
-        # A due query goes first: on a saturated line frames would otherwise starve it.
-        if self._pending is None and (now >= self._next_query_t or self._query_queue) and \
-                now >= self._line_free_t - _PACING_SLACK_S:
+        # Frames keep their cadence; queries go in the gaps between them (on a half-duplex
+        # bus a pending reply holds the next frame back). A query that found no gap for a
+        # whole query period goes first: on a saturated line it would otherwise starve.
+        want_query = now >= self._next_query_t or bool(self._query_queue)
+        starved = want_query and self.config.query_rate_hz > 0 and \
+            now - self._last_query_t >= 1.0 / self.config.query_rate_hz
+        if starved and self._pending is None and now >= self._line_free_t - _PACING_SLACK_S:
             self._send_query(now)
         half_duplex_busy = self.protocol.half_duplex and self._pending is not None
         if now >= self._next_frame_t and now >= self._line_free_t - _PACING_SLACK_S and \
                 not half_duplex_busy:
             self._frame(now)
+        self._query_deferred = False
+        if want_query and self._pending is None:
+            now = self._clock()
+            if now < self._line_free_t - _PACING_SLACK_S:
+                pass                        # the line is busy: _sleep wakes when it is free
+            elif self._query_fits(now):
+                self._send_query(now)
+            else:
+                self._query_deferred = True
         self._sleep(self._clock())
         return False
+
+    def _query_fits(self, now: float) -> bool:
+        """Return True if the next query (and on a half-duplex bus its reply) fits the gap."""
+        query = self._query_queue[0] if self._query_queue else self._round()[0]
+        n = len(query.request) + (query.reply_len if self.protocol.half_duplex else 0)
+        needed = line_time_s(n, self.config.baud, self.config.bits_per_byte)
+        if self.protocol.half_duplex:
+            needed += _REPLY_ALLOWANCE_S
+        return now + needed <= self._next_frame_t
+
+    def _settled(self) -> bool:
+        """
+        Return True when the controller says the last move has ended, or cannot say.
+
+        The move time is what the link asked for, not what happened: a loaded servo lags it,
+        and a USB adapter may hold the last frame for its latency timer. A servo released
+        mid-move drops the body where it is, so where the controller can tell (a bus
+        servo's position, a board's moving state), the link asks, after the last frame.
+        """
+        if not self.protocol.settle_queries(self.channels):
+            return True
+        after = self._last_move_t
+        if self.protocol.knows_position:
+            tol = self.protocol.settle_tolerance_us
+            with self._lock:
+                return all(t > after and r is not None and s is not None and abs(r - s) <= tol
+                           for t, r, s in zip(self._readback_asked_t, self._readback,
+                                              self._sent_q))
+        return self._moving is not None and self._moving[0] > after and not self._moving[1]
+
+    def _ask_settled(self, now: float) -> None:
+        """Queue the settle queries unless some are under way (at most once a frame period)."""
+        if self._pending is None and not self._query_queue and now >= self._next_settle_t \
+                and now >= self._line_free_t - _PACING_SLACK_S:
+            self._query_queue = self.protocol.settle_queries(self.channels)
+            self._next_settle_t = now + max(self.frame_period_s, 0.02)
+            self._send_query(now)
 
     def _reached(self) -> bool:
         with self._lock:
@@ -593,7 +660,8 @@ class ServoLink:
         q = [self.quantize(i, p) for i, p in enumerate(nxt)]
         keepalive = self.config.keepalive_s > 0 and \
             now - self._last_frame_t >= self.config.keepalive_s
-        if q != self._sent_q or keepalive:
+        moved = q != self._sent_q
+        if moved or keepalive:
             limited = any(e is not None and abs(t - e) > s + 1e-9
                           for e, t, s in zip(self._exact, target, steps))
             data = self.protocol.encode_move(list(zip(self.channels, q)), self.move_time_ms)
@@ -608,22 +676,29 @@ class ServoLink:
                     self._counters['speed_limited'] += 1
                 self._frame_log.append((now, len(data)))
             self._last_frame_t = now
+            if moved:   # a keepalive resends the held pulses: no new move
+                self._last_move_t = now
         # Keep a steady cadence; after a stall, restart it from now rather than bursting.
         self._next_frame_t = max(self._next_frame_t + dt, now - dt + 1e-9)
         if self._next_frame_t <= now:
             self._next_frame_t = now + dt
 
+    def _round(self) -> list[Query]:
+        """Return one round of the periodic queries: heartbeat and/or read-back."""
+        queries = []
+        if not (self.config.readback and self.protocol.has_readback) or \
+                self.protocol.heartbeat_with_readback:
+            queries.append(self.protocol.heartbeat(self.channels))
+        if self.config.readback and self.protocol.has_readback:
+            queries += self.protocol.readback(self.channels)
+        return queries
+
     def _send_query(self, now: float) -> None:
         if not self._query_queue:
-            queries = []
-            if not (self.config.readback and self.protocol.has_readback) or \
-                    self.protocol.heartbeat_with_readback:
-                queries.append(self.protocol.heartbeat(self.channels))
-            if self.config.readback and self.protocol.has_readback:
-                queries += self.protocol.readback(self.channels)
-            self._query_queue = queries
+            self._query_queue = self._round()
             self._next_query_t = max(self._next_query_t + 1.0 / self.config.query_rate_hz,
                                      now)
+        self._last_query_t = now
         query = self._query_queue.pop(0)
         self._write(query.request, now)
         if self.protocol.half_duplex:
@@ -641,16 +716,16 @@ class ServoLink:
         buf += data
         reply = self._complete(query, buf)
         if reply is not None:
-            self._pending = None
             try:
                 result = query.decode(reply)
-                self._missed_in_row = 0
-                self._handle(result, now)
-                if self._last_error.startswith(('no reply', 'bad reply')):
-                    self._set_state('up', '')   # a healthy reply again: the warning is over
+            except StaleReply:
+                # The late answer to a query that timed out: drop it, wait for this one's.
+                self._pending[2] = buf[len(reply):]
+                return
             except ProtocolError as e:
                 # Garbage is no sign of life: it counts like a missed reply, so a line that
                 # only ever answers garbage goes down instead of staying "up".
+                self._pending = None
                 self._missed_in_row += 1
                 self._count('errors')
                 self._set_state('up', f'bad reply: {e}')
@@ -660,6 +735,12 @@ class ServoLink:
                     raise _Lost(f'{self._missed_in_row} replies in a row were not valid '
                                 f'{self.protocol.name} replies (last: {e}): check the '
                                 'protocol and the baud rate') from None
+                return
+            self._pending = None
+            self._missed_in_row = 0
+            self._handle(result, now, sent_t)
+            if self._last_error.startswith(('no reply', 'bad reply')):
+                self._set_state('up', '')   # a healthy reply again: the warning is over
             return
         self._pending[2] = buf
         timeout = self.config.reply_timeout_s + line_time_s(
@@ -676,13 +757,17 @@ class ServoLink:
                 raise _Lost(f'{self._missed_in_row} queries in a row unanswered '
                             f'(last: {query.what})')
 
-    def _handle(self, result: QueryResult, now: float) -> None:
+    def _handle(self, result: QueryResult, now: float, sent_t: float | None = None) -> None:
+        asked_t = now if sent_t is None else sent_t
+        if result.moving is not None:
+            self._moving = (asked_t, result.moving)
         if result.pulses:
             reset = False
             with self._lock:
                 for i, ch in enumerate(self.channels):
                     if ch in result.pulses:
                         self._readback[i] = result.pulses[ch]
+                        self._readback_asked_t[i] = asked_t
                         if result.pulses[ch] == 0.0 and self._sent_q[i] and \
                                 not self._released:
                             reset = True
@@ -704,11 +789,12 @@ class ServoLink:
                 self._battery_mv = result.battery_mv
 
     def _sleep(self, now: float) -> None:
-        wake = min(self._next_frame_t, self._next_query_t, now + 0.02)
+        query_t = now if self._query_queue else self._next_query_t
+        if self._query_deferred:
+            query_t = self._next_frame_t    # it goes in the gap after the next frame
+        wake = min(self._next_frame_t, query_t, now + 0.02)
         if self._pending is not None:
             wake = min(wake, now + 0.001)
-        elif self._query_queue:
-            wake = now
         wake = max(wake, self._line_free_t - _PACING_SLACK_S)
         if wake > now:
             self._stop.wait(min(wake - now, 0.02))

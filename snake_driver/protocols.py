@@ -53,6 +53,10 @@ class ProtocolError(ValueError):
     """A reply that does not match what the manual says the controller sends."""
 
 
+class StaleReply(ProtocolError):
+    """A well-formed reply to another, earlier query (it came after that one timed out)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class QueryResult:
     """What one reply told us. pulses: {channel: pulse_us} read back (None: not a read-back)."""
@@ -108,6 +112,7 @@ class Protocol:
     heartbeat_with_readback = False
     # The read-back is the servo's own sensor (a bus servo), valid even after power-up.
     knows_position = False
+    settle_tolerance_us = 0.0
 
     def quantize_us(self, pulse_us: float) -> float:
         """Return the pulse (us) the controller actually gets for a requested pulse."""
@@ -141,6 +146,15 @@ class Protocol:
 
     def readback(self, channels: Channels) -> list[Query]:
         """Return the Queries that read back every channel's position ([] if none)."""
+        return []
+
+    def settle_queries(self, channels: Channels) -> list[Query]:
+        """
+        Return the Queries that tell whether the last move has ended ([]: none can).
+
+        Where a controller cannot tell, the link goes by the move time alone. A bus servo
+        (knows_position) is asked where it is; a board is asked whether it is still moving.
+        """
         return []
 
     def frame_bytes(self, channels: Channels, move_time_ms: float | None) -> int:
@@ -189,6 +203,10 @@ class Ssc32(Protocol):
         """Return `Q<cr>`: '.' when the last move is complete, '+' while it is in progress."""
         return Query(b'Q\r', 1, _decode_q, what='Q')
 
+    def settle_queries(self, channels: Channels) -> list[Query]:
+        """Return `Q<cr>`: the board says whether its group move is still under way."""
+        return [self.heartbeat(channels)]
+
     def readback(self, channels: Channels) -> list[Query]:
         """Return one `QP<ch> QP<ch> ...<cr>` query: one byte per servo, pulse / 10 us."""
         chans = [int(c) for c in channels]
@@ -228,6 +246,7 @@ MAESTRO_SET_TARGET = 0x84
 MAESTRO_SET_SPEED = 0x87
 MAESTRO_SET_MULTIPLE = 0x9F
 MAESTRO_GET_POSITION = 0x90
+MAESTRO_GET_MOVING_STATE = 0x93
 MAESTRO_GET_ERRORS = 0xA1
 MAESTRO_ERROR_BITS = ('serial signal', 'serial overrun', 'serial RX buffer full',
                       'serial CRC', 'serial protocol', 'serial timeout', 'script stack',
@@ -334,6 +353,16 @@ class Maestro(Protocol):
             return QueryResult(controller_errors=reply[0] | (reply[1] << 8))
         return Query(bytes(self._cmd(MAESTRO_GET_ERRORS, [])), 2, decode, what='Get Errors')
 
+    def settle_queries(self, channels: Channels) -> list[Query]:
+        """Return Get Moving State: 1 while any output is still on its way to its target."""
+        def decode(reply: bytes) -> QueryResult:
+            if len(reply) != 1 or reply[0] > 1:
+                raise ProtocolError(f'Get Moving State reply {reply.hex(" ")} is not one '
+                                    'byte 00 or 01')
+            return QueryResult(moving=bool(reply[0]))
+        return [Query(bytes(self._cmd(MAESTRO_GET_MOVING_STATE, [])), 1, decode,
+                      what='Get Moving State')]
+
     def readback(self, channels: Channels) -> list[Query]:
         """
         Return one query of Get Position for every channel: two bytes each, little-endian.
@@ -425,11 +454,15 @@ def lx16a_parse_reply(reply: bytes, servo_id: int, cmd: int) -> bytes:
     if len(reply) < 6 or reply[:2] != LSC_HEADER:
         raise ProtocolError(f'bus servo reply {reply.hex(" ")} does not start with 55 55')
     body = list(reply[2:-1])
-    if body[0] != servo_id or body[2] != cmd or body[1] != len(reply) - 3:
-        raise ProtocolError(f'bus servo reply {reply.hex(" ")} is not a reply of servo '
-                            f'{servo_id} to command {cmd}')
     if lx16a_checksum(body) != reply[-1]:
         raise ProtocolError(f'bus servo reply {reply.hex(" ")} has a bad checksum')
+    if body[1] != len(reply) - 3:
+        raise ProtocolError(f'bus servo reply {reply.hex(" ")} has length byte {body[1]} '
+                            f'for {len(reply) - 3} bytes')
+    if body[0] != servo_id or body[2] != cmd:
+        # A servo that answered late (after its query timed out): not garbage, just old.
+        raise StaleReply(f'bus servo reply {reply.hex(" ")} is not a reply of servo '
+                         f'{servo_id} to command {cmd}')
     return bytes(body[3:])
 
 
@@ -445,6 +478,9 @@ class Lx16a(Protocol):
     has_release = True
     knows_position = True
     max_move_time_ms = 30000
+    # A servo at rest reads within this of where it was sent (its own deadband and sensor
+    # step; 4 position units, about 1 deg): then its move has ended.
+    settle_tolerance_us = 8.0
 
     @staticmethod
     def position_of(pulse_us: float) -> int:
@@ -485,6 +521,10 @@ class Lx16a(Protocol):
     def identify(self, channels: Channels) -> Query:
         """Return the position read of the first servo."""
         return self.readback(channels[:1])[0]
+
+    def settle_queries(self, channels: Channels) -> list[Query]:
+        """Return the position reads: a bus servo has ended its move when it reads there."""
+        return self.readback(channels)
 
     def readback(self, channels: Channels) -> list[Query]:
         """Return one SERVO_POS_READ query per servo (half duplex: one at a time)."""

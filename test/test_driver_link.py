@@ -195,13 +195,18 @@ def test_a_controller_that_does_not_answer_is_reported_and_retried(rig):
 
 @pytest.mark.parametrize('protocol', ['ssc32', 'maestro', 'lx16a', 'lsc'])
 def test_shutdown_eases_to_the_targets_then_releases(rig, protocol):
-    emu, _port, link, _path = rig(protocol, speed=4000.0)
+    # Replies get the time a real controller's would (the rig's 50 ms is for fault tests:
+    # on a loaded machine the emulator's thread can miss it three times in a row).
+    emu, port, link, _path = rig(protocol, speed=4000.0, reply_timeout_s=0.3)
     chans = CHANNELS[protocol]
     assert wait_for(lambda: link.status().link_up)
     link.submit([1800.0] * 16)
     assert wait_for(lambda: at(emu, chans, [1800.0] * 16, protocol))
     link.submit([1500.0] * 16, [2000.0] * 16)   # ease to neutral at 2000 us/s
     assert link.shutdown(release=True, timeout_s=3.0)
+    # The emulator reads the bytes the driver wrote when its thread next runs; a release
+    # that came before the move ended leaves the servo short of neutral for good.
+    assert port.settle()
     if protocol == 'lsc':                       # no pulses-off command: left at neutral
         assert at(emu, chans, [1500.0] * 16, protocol)
     elif protocol == 'lx16a':
@@ -211,6 +216,62 @@ def test_shutdown_eases_to_the_targets_then_releases(rig, protocol):
     if protocol == 'ssc32':
         last_moves = [m['targets'][0] for m in emu.moves()[-4:-1]]
         assert last_moves[-1] == 1500 and all(1500 <= p < 1800 for p in last_moves)
+
+
+class _Lagging:
+    """
+    An emulator whose timed moves take lag_s longer than they were sent with.
+
+    A servo under load, or a board behind a USB adapter's latency timer. It notes where the
+    servos were when the release came.
+    """
+
+    def __init__(self, protocol, lag_s):
+        self.emu = make_emulator(protocol)
+        self.channels = CHANNELS[protocol]
+        self.release = make_protocol(protocol).encode_release(self.channels)[:6]
+        self.at_release = None
+        servos = self.emu.servos
+        for track in (servos.values() if isinstance(servos, dict) else servos):
+            move = track.move
+            track.move = lambda p, now, d, move=move: move(p, now, d + lag_s if d else d)
+
+    def feed(self, data, now):
+        if self.at_release is None and self.release in data:
+            self.at_release = [self.emu.position_us(c, now) for c in self.channels]
+        return self.emu.feed(data, now)
+
+    def reset(self):
+        self.emu.reset()
+
+    def position_us(self, ch, now=None):
+        return self.emu.position_us(ch, now)
+
+
+@pytest.mark.parametrize('protocol', ['ssc32', 'maestro', 'lx16a'])
+def test_shutdown_releases_only_once_the_controller_says_the_move_ended(tmp_path, protocol):
+    # Moves take 0.4 s longer than the link asked: going by the move time alone releases
+    # mid-move (the body drops where it is); asking the board (Q, Get Moving State) or the
+    # bus servos (their position) releases at neutral.
+    emu = _Lagging(protocol, 0.4)
+    path = str(tmp_path / 'tty_lag')
+    port = PtyPort(emu, path)
+    chans = CHANNELS[protocol]
+    link = ServoLink(make_protocol(protocol), chans, [1500.0] * 16, [1e5] * 16,
+                     LinkConfig(port=path, reply_timeout_s=0.3, min_backoff_s=0.02,
+                                max_backoff_s=0.1))
+    try:
+        link.start()
+        assert wait_for(lambda: link.status().link_up)
+        link.submit([1700.0] * 16)
+        assert wait_for(lambda: at(emu, chans, [1700.0] * 16, protocol))
+        link.submit([1500.0] * 16)
+        assert link.shutdown(release=True, timeout_s=5.0)
+        assert port.settle()
+        assert emu.at_release == [make_protocol(protocol).quantize_us(1500.0)] * 16
+    finally:
+        link.stop()
+        port.close()
 
 
 def test_submit_is_safe_from_other_threads(rig):

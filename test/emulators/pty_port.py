@@ -37,6 +37,7 @@ class PtyPort:
         self.rx_log = []          # (monotonic time, bytes) of everything the driver sent
         self._lock = threading.Lock()
         self._server = None
+        self._idle_t = 0.0     # when the server last found nothing left to read
         self._plug()
 
     def _plug(self):
@@ -59,6 +60,7 @@ class PtyPort:
             except (OSError, ValueError):
                 return
             if not ready:
+                self._idle_t = time.monotonic()
                 continue
             try:
                 data = os.read(master, 4096)
@@ -77,6 +79,22 @@ class PtyPort:
                     os.write(master, reply)
                 except OSError:
                     pass
+
+    def settle(self, timeout_s=5.0):
+        """
+        Wait until the device has taken every byte written so far; True if it did.
+
+        A real controller reads its line as the bytes arrive; the emulator's thread may be
+        descheduled for tens of ms on a loaded machine, so a test that looks at the device
+        right after the driver wrote must first let it catch up.
+        """
+        asked = time.monotonic()
+        deadline = asked + timeout_s
+        while time.monotonic() < deadline:
+            if self._idle_t > asked:
+                return True
+            time.sleep(0.005)
+        return False
 
     @property
     def plugged(self):

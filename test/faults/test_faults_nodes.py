@@ -212,7 +212,14 @@ def test_driver_node_keeps_lx16a_pulses_inside_the_calibration_from_a_readback_o
         lo, hi = cal.joints[0].angle_limits_rad()
         for m in states.msgs:
             assert all_finite(m.position)
-            assert all(lo - 1e-3 <= x <= hi + 1e-3 for x in m.position)
+        # joint_states reports where the servos are: outside the limits until the first
+        # frame has moved them in (a read-back in that window tells the truth); after it,
+        # inside them for good.
+        first_in = next(k for k, m in enumerate(states.msgs)
+                        if all(lo - 1e-3 <= x <= hi + 1e-3 for x in m.position))
+        assert all(lo - 1e-3 <= x <= hi + 1e-3
+                   for m in states.msgs[first_in:] for x in m.position)
+        assert len(states.msgs) - first_in >= 5
         ros.remove(node)                                   # eases to neutral
         period = 1.0 / 50.0
         frames = wire.check('lx16a', port.rx_bytes(), cal, period)

@@ -96,7 +96,7 @@ def _maestro(data):
             i += 4
         elif cmd == 0x90:    # Get Position
             i += 2
-        elif cmd == 0xA1:    # Get Errors
+        elif cmd in (0x93, 0xA1):    # Get Moving State, Get Errors
             i += 1
         else:
             raise AssertionError(f'Maestro byte {cmd:#04x} at {i} starts no command')
