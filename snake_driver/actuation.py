@@ -1,0 +1,116 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The actuation chain: stamped joint commands in, the pulses of each servo frame out.
+
+One chain for the robot and the simulation. The gait stamps each command with the time
+it computed it for and sends positions and velocities. The link (snake_driver.link) sends
+frames at the cadence its board and baud rate allow (frame_budget); for each frame it asks
+the chain for the pulses at the moment the frame takes effect:
+
+    t_effect = t_send + line time of the frame + the board's latency + the move time
+
+(a timed move ends its interpolation then; a board without move times, the Maestro, sets
+the pulse as soon as the frame is in). The chain extrapolates the newest command of each
+joint by its velocity to that moment, within a bounded window (a command older than the
+window is held, never run away with), and maps the angle to a pulse through the
+calibration. The link keeps the result inside the calibration limits, on the protocol's
+grid and within the servo's speed.
+
+So the board's output follows the gait's trajectory with no lag of its own and whatever
+the phase between the gait's ticks and the link's frames: the frame is computed for when
+it acts, not for when the newest command happened to arrive. driver_node feeds the chain
+from joint_commands; sim_node and the in-process pipeline feed the same chain and run the
+same link against a simulated board (snake_sim.physics.actuation).
+"""
+
+import typing
+
+import numpy as np
+import numpy.typing as npt
+
+Vec = npt.NDArray[np.float64]
+
+
+class ActuationChain:
+    """
+    The newest stamped command of each joint, extrapolated to a time, as angles or pulses.
+
+    n_joints: how many joints; extrapolation_s: the window (s) within which a command is
+    followed by its velocity (0.0: hold each command as it came; may be changed live);
+    to_pulse: per joint, angle (rad) -> pulse (us), e.g. JointCalibration.pulse_us (default:
+    none; then only angles_at is available). Joints never commanded hold their last target
+    (0 at start, or what hold() set). Times are on one clock of the owner's choice (the
+    link's); the owner converts stamps onto it.
+    """
+
+    def __init__(self, n_joints: int, extrapolation_s: float,
+                 to_pulse: typing.Sequence[typing.Callable[[float], float]] | None = None
+                 ) -> None:
+        """Set up at rest (every joint at 0 rad)."""
+        if to_pulse is not None and len(to_pulse) != n_joints:
+            raise ValueError(f'to_pulse has {len(to_pulse)} entries for {n_joints} joints')
+        self.extrapolation_s = float(extrapolation_s)
+        self._to_pulse = None if to_pulse is None else list(to_pulse)
+        self._base = np.zeros(n_joints)
+        self._vel = np.zeros(n_joints)
+        self._t_cmd = np.full(n_joints, -1e9)
+        self.active = False
+
+    @property
+    def n_joints(self) -> int:
+        """Return the number of joints."""
+        return int(self._base.size)
+
+    def command(self, t_s: float, positions: npt.ArrayLike,
+                velocities: npt.ArrayLike | None = None,
+                index: typing.Iterable[int] | None = None) -> None:
+        """
+        Take a command computed for time t_s (s): positions (rad), velocities (rad/s).
+
+        velocities None or empty: hold the positions. index: the joints the values are for
+        (default: every joint, in order). The caller has checked the values are finite.
+        """
+        idx: slice | list[int] = slice(None) if index is None else list(index)
+        self._base[idx] = positions
+        vel = None if velocities is None else np.asarray(velocities, dtype=float)
+        self._vel[idx] = 0.0 if vel is None or vel.size == 0 else vel
+        self._t_cmd[idx] = t_s
+        self.active = True
+
+    def hold(self, positions: npt.ArrayLike) -> None:
+        """Hold positions (rad, every joint) with no velocity until the next command."""
+        self._base[:] = positions
+        self._vel[:] = 0.0
+        self._t_cmd[:] = -1e9
+        self.active = False
+
+    def targets(self, t_s: float) -> tuple[Vec, Vec]:
+        """Return (positions rad, velocities rad/s) of every joint at time t_s."""
+        age = t_s - self._t_cmd
+        ext = self.extrapolation_s
+        pos = self._base + self._vel * np.clip(age, -ext, ext)
+        vel = np.where(age <= ext, self._vel, 0.0)
+        return pos, vel
+
+    def angles_at(self, t_s: float) -> Vec:
+        """Return every joint's target angle (rad) at time t_s."""
+        return self.targets(t_s)[0]
+
+    def pulses_at(self, t_s: float) -> list[float]:
+        """Return every joint's pulse (us) at time t_s, through the calibration."""
+        if self._to_pulse is None:
+            raise RuntimeError('ActuationChain: no calibration (to_pulse) to make pulses')
+        return [f(float(a)) for f, a in zip(self._to_pulse, self.angles_at(t_s))]
