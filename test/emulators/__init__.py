@@ -15,8 +15,10 @@
 """
 Servo controller emulators on a real pseudo-terminal, for the driver tests and bench.
 
-Each emulator parses the bytes exactly as its vendor's manual describes, tracks every
-servo's position over time, answers queries, and can be reset (power cycled). PtyPort puts
+The device models live in the product (snake_driver.boards, which the simulation also
+uses); these names re-export them with the driver tests' defaults (no line time, a
+continuous pulse width). Each parses the bytes exactly as its vendor's manual describes,
+tracks every servo's position over time, answers queries, and can be reset. PtyPort puts
 one on the master side of a pty and exposes the slave through a symlink, so a test can
 unplug (close the master, delete the symlink) and replug it.
 """
