@@ -27,6 +27,7 @@ import typing
 
 from snake_gait.fields import dep, field, ref, validate
 from snake_gait.validation import one_of
+from snake_sim.physics.servo_model import PROFILES as SERVO_PROFILES
 
 GROUND_MODELS = ('wheels', 'isotropic')
 # Head IMU orientation: the simulator's exact one, one integrated from the measured gyro
@@ -55,6 +56,10 @@ class SimParams:
     ahead), 'step' (a low step ahead), 'seek' (the seek task's red can 2.5 m away, 20 deg
     left, and distractors: snake_sim.physics.scene.SEEK_SCENE).
     Servo deadband: servo_deadband_rad (a servo ignores a target change smaller than this).
+    servo_profile: 'ideal' (the servo above: PyBullet's position motor) or a hobby servo
+    class of snake_sim.physics.servo_model (deadband, resolution, backlash, loop lag and
+    torque-speed line from its datasheet; it then replaces servo_max_speed_rad_s,
+    servo_max_torque_n_m, servo_kp_per_s and servo_deadband_rad).
     Head IMU (snake_sim.physics.sensors): imu_rate_hz, imu_latency_s (sample to delivery),
     gyro_noise_rad_s (white noise std per sample), gyro_bias_rad_s (constant, every axis),
     gyro_bias_walk_rad_s_per_sqrt_s (bias random walk), imu_orientation ('exact',
@@ -106,6 +111,9 @@ class SimParams:
                                              'speed demand', read_only=True)
     servo_deadband_rad: float = field(0.0, 'servo deadband: a target change smaller than this '
                                       'is ignored', 'rad', 0.0, 0.5, read_only=True)
+    servo_profile: str = field('ideal', 'servo model: ideal (a position motor) or a hobby '
+                               'servo class with its datasheet figures (docs/hardware.md)',
+                               choices=('ideal',) + tuple(SERVO_PROFILES), read_only=True)
     imu_rate_hz: float = field(100.0, 'head/imu sample rate (sim time)', 'Hz', 1.0,
                                ref('physics_rate_hz', 10000.0), read_only=True)
     imu_latency_s: float = field(0.0, 'head/imu delay from sample to publication (sim time)',

@@ -45,6 +45,7 @@ from snake_gait.joints import joint_names
 from snake_sim.physics import ground
 from snake_sim.physics import scene
 from snake_sim.physics.params import GRAVITY_M_S2, SimParams
+from snake_sim.physics.servo_model import profile as servo_profile, ServoBank, ServoProfile
 
 
 def camera_intrinsics(width_px: int, height_px: int,
@@ -82,14 +83,17 @@ class SnakeSim:
     """The simulated snake on its ground, with servos, wheels, sensors and a head camera."""
 
     def __init__(self, params: SimParams | None = None, client: typing.Any = None,
-                 gui: bool = False) -> None:
+                 gui: bool = False, servo: ServoProfile | None = None) -> None:
         """
         Build the world in client (a BulletClient); None makes a private one.
 
         gui opens a window when the client is made here (DIRECT otherwise). The robot starts
-        straight, at rest, at (start_x_m, start_y_m) facing start_heading_rad.
+        straight, at rest, at (start_x_m, start_y_m) facing start_heading_rad. servo: a
+        hobby servo profile of one's own (a variant of snake_sim.physics.servo_model's, for
+        experiments), in place of params.servo_profile.
         """
         self.params = params if params is not None else SimParams()
+        self._servo_profile = servo
         self._owns_client = client is None
         if client is None:
             with _quiet_stdout():
@@ -197,9 +201,26 @@ class SnakeSim:
                 velocityGain=1.0, maxVelocity=p.servo_max_speed_rad_s)
         self._sent_pos = np.zeros(len(self._joint_idx))
         self._sent_vel = np.zeros(len(self._joint_idx))
+        self._servos: ServoBank | None = None
+        prof = self._servo_profile
+        if prof is None and p.servo_profile != 'ideal':
+            prof = servo_profile(p.servo_profile)
+        if prof is not None:
+            # The hobby servo model drives each joint's velocity motor every physics step.
+            self._servos = ServoBank(prof, len(self._joint_idx))
+
+    def _drive_servos(self) -> None:
+        assert self._servos is not None
+        q = [s[0] for s in self._js]
+        qd = [s[1] for s in self._js]
+        vel, force = self._servos.command(self._targets, q, qd, self.params.dt_s)
+        self._motor_fn(self.body, self._joint_idx, pybullet.VELOCITY_CONTROL,
+                       targetVelocities=vel.tolist(), forces=force.tolist())
 
     def _send(self) -> None:
         p = self.params
+        if self._servos is not None:
+            return     # the servo model reads self._targets every physics step
         vel = self._target_vel if p.servo_velocity_feedforward else np.zeros_like(
             self._target_vel)
         if p.servo_deadband_rad > 0.0:
@@ -255,9 +276,35 @@ class SnakeSim:
         self._target_vel[idx] = 0.0 if vel is None else vel
         self._send()
 
+    def set_servo_targets(self, positions: npt.ArrayLike) -> None:
+        """
+        Drive the servos from a board's outputs: rad in joint_names order, NaN = no pulse.
+
+        A servo without pulses goes limp with the servo model; the ideal servo holds where
+        it is. Targets are clamped to the joint limit.
+        """
+        pos = np.asarray(positions, dtype=float).ravel()
+        if pos.size != len(self.joint_names):
+            raise ValueError(f'servo targets: {pos.size} for {len(self.joint_names)} joints')
+        if np.any(np.isinf(pos)):
+            raise ValueError('servo targets must be finite numbers or NaN (no pulse)')
+        lim = self.params.joint_limit_rad
+        if self._servos is None:
+            pos = np.where(np.isnan(pos), self.joint_positions, pos)
+        self._targets[:] = np.clip(pos, -lim, lim)
+        self._target_vel[:] = 0.0
+        self._send()
+
     def hold_pose(self) -> None:
         """Command every servo to stay where it is now (what a servo does without commands)."""
         self.set_joint_targets(self.joint_positions.copy())
+
+    @property
+    def servo_positions(self) -> np.ndarray:
+        """Return each servo's own position (the side of its play its loop sees), rad."""
+        if self._servos is None:
+            return self.joint_positions
+        return self._servos.motor_rad.copy()
 
     @property
     def joint_targets(self) -> np.ndarray:
@@ -269,6 +316,8 @@ class SnakeSim:
         """Advance the simulation by n fixed steps of params.dt_s."""
         wheels = self.params.ground == 'wheels'
         for _ in range(int(n)):
+            if self._servos is not None:
+                self._drive_servos()
             if wheels:
                 self._apply_wheel_forces()
             self._step_fn()
