@@ -108,6 +108,7 @@ class SimNode(Node):
 
         self.sim = SnakeSim(self.sim_params, gui=self.get_parameter('gui').value)
         self._names = list(self.sim.joint_names)
+        self._bridge = None            # the serial line, when sim_node stands behind one
         self._known = set(self._names)
         self._follower = CommandFollower(len(self._names), self._extrapolation)
         self._imu = ImuModel(self.sim_params)
@@ -156,8 +157,11 @@ class SimNode(Node):
             self.get_logger().warning('tf2_msgs is not installed: TF odom -> base_link is not '
                                       'published (odom is)')
         guard = self._guard = CallbackGuard(self.get_logger())   # no callback kills the node
-        self.create_subscription(JointState, 'joint_commands',
-                                 guard.wrap(self._on_command, 'joint_commands'), reliable)
+        if self.get_parameter('serial_port').value:
+            self._bridge = self._open_serial_line()
+        else:
+            self.create_subscription(JointState, 'joint_commands',
+                                     guard.wrap(self._on_command, 'joint_commands'), reliable)
         if self._report_path:
             self.create_subscription(JointState, 'gait/state',
                                      guard.wrap(self._on_gait_state, 'gait/state'), reliable)
@@ -177,7 +181,44 @@ class SimNode(Node):
             f'{self.sim_params.physics_rate_hz:g} Hz physics, '
             f'{"real time" if self._real_time else "as fast as possible"}'
             f'{", publishing /clock" if self._publish_clock else ""}'
-            f'{", in lockstep with joint_commands" if self._lockstep else ""}')
+            f'{", in lockstep with joint_commands" if self._lockstep else ""}'
+            f'{self._serial_text()}')
+
+    def _open_serial_line(self):
+        # The real driver_node talks to the simulated board through a pty (snake_sim.hil);
+        # the board runs on sim time, the one the physics steps on.
+        from snake_driver.boards import SimulatedBoard
+        from snake_driver.calibration import default_calibration_path, load_calibration
+        from snake_driver.node_settings import DEFAULT_CALIBRATIONS
+        from snake_sim.hil import SerialBridge
+        g = self.get_parameter
+        if self._lockstep or not self._real_time:
+            raise ValueError('serial_port needs real_time = true and lockstep = false (the '
+                             'driver runs on the wall clock)')
+        protocol = g('serial_protocol').value
+        path = g('serial_calibration_file').value or \
+            default_calibration_path(DEFAULT_CALIBRATIONS[protocol])
+        cal = load_calibration(path, self._names)
+        board = SimulatedBoard(protocol, cal, baud=g('serial_baud').value or None)
+        self._serial_index = [self._index[n] for n in cal.names]
+        return SerialBridge(board, g('serial_port').value, self._board_time_s)
+
+    def _board_time_s(self):
+        # The bridge thread stamps each read with the sim time of this wall instant.
+        return self._sim_at_wall0 + (self._wall.now() - self._wall0).nanoseconds * 1e-9
+
+    def _serial_text(self):
+        if self._bridge is None:
+            return ''
+        b = self._bridge.board
+        return (f', servos from a simulated {b.protocol} board at {b.board.baud} bit/s on '
+                f'{self._bridge.path}')
+
+    def _apply_serial(self):
+        targets = self._bridge.joint_targets(self.sim.time_s)
+        pos = np.full(len(self._names), math.nan)
+        pos[self._serial_index] = targets
+        self.sim.set_servo_targets(pos)
 
     # Parameters -------------------------------------------------------------------------
     def _read_live_params(self):
@@ -330,7 +371,9 @@ class SimNode(Node):
                 break
 
     def _physics_step(self):
-        if self._follower.active:
+        if self._bridge is not None:
+            self._apply_serial()
+        elif self._follower.active:
             self._apply_command()
         self.sim.step()
         if self._recorder is not None and self.sim.time_s + 1e-9 >= self._warmup_s:
@@ -560,6 +603,9 @@ class SimNode(Node):
             'command_age_s': 'none' if age is None else f'{age:.3f}',
             'dropped_backlog_s': f'{self._behind_s:.3f}',
         }
+        if self._bridge is not None:
+            values['serial_bytes_in'] = str(self._bridge.bytes_in)
+            values['serial_bytes_out'] = str(self._bridge.bytes_out)
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray()
         msg.header.stamp = self._stamp()
@@ -592,6 +638,9 @@ class SimNode(Node):
 
     def destroy_node(self):
         """Write the report (if asked for), close the simulation, then destroy the node."""
+        if getattr(self, '_bridge', None) is not None:
+            self._bridge.close()
+            self._bridge = None
         if getattr(self, 'sim', None) is not None:
             self._write_report_once()
             self.sim.close()

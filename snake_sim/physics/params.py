@@ -237,6 +237,18 @@ class SimNodeSettings:
                                   'report', 's', 0.0, 1e6, note='0.0 = run until shut down',
                                   read_only=True)
     diagnostics_rate_hz: float = field(1.0, 'diagnostics rate (wall time)', 'Hz', 0.01, 100.0)
+    serial_port: str = field('', 'stand behind a serial line: make a pty with a symlink here '
+                             'for the real driver_node, move the servos from its bytes through '
+                             'the board model (joint_commands then ignored; needs real_time, '
+                             'no lockstep)', note="'' = off", read_only=True)
+    serial_protocol: str = field('ssc32', 'serial_port: the board the driver talks to',
+                                 choices=('ssc32', 'maestro', 'lsc', 'lx16a'), read_only=True)
+    serial_baud: int = field(0, 'serial_port: the line speed the board models (driver_node '
+                             'baud)', 'bit/s', 0, 10_000_000, note='0 = the protocol default',
+                             read_only=True)
+    serial_calibration_file: str = field('', 'serial_port: the calibration the driver uses '
+                                         '(pulse -> angle)', note="'' = the driver's default "
+                                         'for the protocol', read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)
