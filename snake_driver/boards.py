@@ -60,7 +60,8 @@ after the last reset is right even when a later command was already fed.
 SimulatedBoard puts a board and a calibration (snake_driver.calibration) together for the
 simulation: feed(data, now_s) -> replies, and joint_targets(t_s) -> the joint angle (rad,
 NaN where the servo gets no pulse) each servo is driven to at t_s, in the calibration's
-joint order. Both the pty bridge (snake_sim.hil) and an in-process path call it.
+joint order. Both the pty bridge (snake_sim.hil.serial_bridge) and an in-process path
+call it.
 """
 
 import collections

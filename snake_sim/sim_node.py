@@ -185,12 +185,12 @@ class SimNode(Node):
             f'{self._serial_text()}')
 
     def _open_serial_line(self):
-        # The real driver_node talks to the simulated board through a pty (snake_sim.hil);
-        # the board runs on sim time, the one the physics steps on.
+        # The real driver_node talks to the simulated board through a pty
+        # (snake_sim.hil.serial_bridge); the board runs on sim time, the physics' own.
         from snake_driver.boards import SimulatedBoard
         from snake_driver.calibration import default_calibration_path, load_calibration
         from snake_driver.node_settings import DEFAULT_CALIBRATIONS
-        from snake_sim.hil import SerialBridge
+        from snake_sim.hil.serial_bridge import SerialBridge
         g = self.get_parameter
         if self._lockstep or not self._real_time:
             raise ValueError('serial_port needs real_time = true and lockstep = false (the '
