@@ -27,6 +27,7 @@ import typing
 
 from snake_gait.fields import dep, field, ref, validate
 from snake_gait.validation import one_of
+from snake_sim.physics.servo_model import PROFILES as SERVO_PROFILES
 
 GROUND_MODELS = ('wheels', 'isotropic')
 # Head IMU orientation: the simulator's exact one, one integrated from the measured gyro
@@ -55,6 +56,10 @@ class SimParams:
     ahead), 'step' (a low step ahead), 'seek' (the seek task's red can 2.5 m away, 20 deg
     left, and distractors: snake_sim.physics.scene.SEEK_SCENE).
     Servo deadband: servo_deadband_rad (a servo ignores a target change smaller than this).
+    servo_profile: 'ideal' (the servo above: PyBullet's position motor) or a hobby servo
+    class of snake_sim.physics.servo_model (deadband, resolution, backlash, loop lag and
+    torque-speed line from its datasheet; it then replaces servo_max_speed_rad_s,
+    servo_max_torque_n_m, servo_kp_per_s and servo_deadband_rad).
     Head IMU (snake_sim.physics.sensors): imu_rate_hz, imu_latency_s (sample to delivery),
     gyro_noise_rad_s (white noise std per sample), gyro_bias_rad_s (constant, every axis),
     gyro_bias_walk_rad_s_per_sqrt_s (bias random walk), imu_orientation ('exact',
@@ -106,6 +111,9 @@ class SimParams:
                                              'speed demand', read_only=True)
     servo_deadband_rad: float = field(0.0, 'servo deadband: a target change smaller than this '
                                       'is ignored', 'rad', 0.0, 0.5, read_only=True)
+    servo_profile: str = field('ideal', 'servo model: ideal (a position motor) or a hobby '
+                               'servo class with its datasheet figures (docs/hardware.md)',
+                               choices=('ideal',) + tuple(SERVO_PROFILES), read_only=True)
     imu_rate_hz: float = field(100.0, 'head/imu sample rate (sim time)', 'Hz', 1.0,
                                ref('physics_rate_hz', 10000.0), read_only=True)
     imu_latency_s: float = field(0.0, 'head/imu delay from sample to publication (sim time)',
@@ -229,6 +237,18 @@ class SimNodeSettings:
                                   'report', 's', 0.0, 1e6, note='0.0 = run until shut down',
                                   read_only=True)
     diagnostics_rate_hz: float = field(1.0, 'diagnostics rate (wall time)', 'Hz', 0.01, 100.0)
+    serial_port: str = field('', 'stand behind a serial line: make a pty with a symlink here '
+                             'for the real driver_node, move the servos from its bytes through '
+                             'the board model (joint_commands then ignored; needs real_time, '
+                             'no lockstep)', note="'' = off", read_only=True)
+    serial_protocol: str = field('ssc32', 'serial_port: the board the driver talks to',
+                                 choices=('ssc32', 'maestro', 'lsc', 'lx16a'), read_only=True)
+    serial_baud: int = field(0, 'serial_port: the line speed the board models (driver_node '
+                             'baud)', 'bit/s', 0, 10_000_000, note='0 = the protocol default',
+                             read_only=True)
+    serial_calibration_file: str = field('', 'serial_port: the calibration the driver uses '
+                                         '(pulse -> angle)', note="'' = the driver's default "
+                                         'for the protocol', read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)
