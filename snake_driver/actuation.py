@@ -36,12 +36,15 @@ from joint_commands; sim_node and the in-process pipeline feed the same chain an
 same link against a simulated board (snake_sim.physics.actuation).
 """
 
+import threading
 import typing
 
 import numpy as np
 import numpy.typing as npt
 
 Vec = npt.NDArray[np.float64]
+# Two commands further apart than this give no acceleration (a gap in the stream).
+MAX_CURVATURE_GAP_S = 0.2
 
 
 class ActuationChain:
@@ -53,12 +56,14 @@ class ActuationChain:
     to_pulse: per joint, angle (rad) -> pulse (us), e.g. JointCalibration.pulse_us (default:
     none; then only angles_at is available). Joints never commanded hold their last target
     (0 at start, or what hold() set). Times are on one clock of the owner's choice (the
-    link's); the owner converts stamps onto it.
+    link's); the owner converts stamps onto it. curvature: extrapolate with the
+    acceleration of the last two commands too (the robot's chain); False: by the velocity
+    alone (the simulation's ideal path, as it always was).
     """
 
     def __init__(self, n_joints: int, extrapolation_s: float,
-                 to_pulse: typing.Sequence[typing.Callable[[float], float]] | None = None
-                 ) -> None:
+                 to_pulse: typing.Sequence[typing.Callable[[float], float]] | None = None,
+                 curvature: bool = False) -> None:
         """Set up at rest (every joint at 0 rad)."""
         if to_pulse is not None and len(to_pulse) != n_joints:
             raise ValueError(f'to_pulse has {len(to_pulse)} entries for {n_joints} joints')
@@ -67,7 +72,11 @@ class ActuationChain:
         self._base = np.zeros(n_joints)
         self._vel = np.zeros(n_joints)
         self._t_cmd = np.full(n_joints, -1e9)
+        self._acc = np.zeros(n_joints)
+        self.curvature = bool(curvature)
         self.active = False
+        # The owner's thread commands, the link's thread reads: one command at a time.
+        self._lock = threading.Lock()
 
     @property
     def n_joints(self) -> int:
@@ -84,33 +93,51 @@ class ActuationChain:
         (default: every joint, in order). The caller has checked the values are finite.
         """
         idx: slice | list[int] = slice(None) if index is None else list(index)
-        self._base[idx] = positions
         vel = None if velocities is None else np.asarray(velocities, dtype=float)
-        self._vel[idx] = 0.0 if vel is None or vel.size == 0 else vel
-        self._t_cmd[idx] = t_s
-        self.active = True
+        with self._lock:
+            new_vel = np.zeros_like(self._vel[idx]) if vel is None or vel.size == 0 else vel
+            if self.curvature:
+                # The acceleration from this command's velocity and the last one's: a frame
+                # may act 0.1 s or more after the newest command (a slow line), where a
+                # straight line misses a wave's curvature.
+                gap = t_s - self._t_cmd[idx]
+                ok = (gap > 1e-4) & (gap <= MAX_CURVATURE_GAP_S)
+                acc = np.where(ok, (new_vel - self._vel[idx]) / np.where(ok, gap, 1.0), 0.0)
+                self._acc[idx] = acc
+            self._base[idx] = positions
+            self._vel[idx] = new_vel
+            self._t_cmd[idx] = t_s
+            self.active = True
 
     def hold(self, positions: npt.ArrayLike) -> None:
         """Hold positions (rad, every joint) with no velocity until the next command."""
-        self._base[:] = positions
-        self._vel[:] = 0.0
-        self._t_cmd[:] = -1e9
-        self.active = False
+        with self._lock:
+            self._base[:] = positions
+            self._vel[:] = 0.0
+            self._acc[:] = 0.0
+            self._t_cmd[:] = -1e9
+            self.active = False
 
-    def targets(self, t_s: float) -> tuple[Vec, Vec]:
-        """Return (positions rad, velocities rad/s) of every joint at time t_s."""
-        age = t_s - self._t_cmd
+    def targets(self, t_s: float | npt.ArrayLike) -> tuple[Vec, Vec]:
+        """Return (positions rad, velocities rad/s) of every joint at t_s (s, or per joint)."""
         ext = self.extrapolation_s
-        pos = self._base + self._vel * np.clip(age, -ext, ext)
-        vel = np.where(age <= ext, self._vel, 0.0)
+        with self._lock:
+            age = np.asarray(t_s, dtype=float) - self._t_cmd
+            if self.curvature:
+                tau = np.clip(age, -ext, ext)
+                pos = self._base + (self._vel + 0.5 * self._acc * tau) * tau
+                vel = np.where(age <= ext, self._vel + self._acc * tau, 0.0)
+                return pos, vel
+            pos = self._base + self._vel * np.clip(age, -ext, ext)
+            vel = np.where(age <= ext, self._vel, 0.0)
         return pos, vel
 
-    def angles_at(self, t_s: float) -> Vec:
-        """Return every joint's target angle (rad) at time t_s."""
+    def angles_at(self, t_s: float | npt.ArrayLike) -> Vec:
+        """Return every joint's target angle (rad) at t_s (s, or one time per joint)."""
         return self.targets(t_s)[0]
 
-    def pulses_at(self, t_s: float) -> list[float]:
-        """Return every joint's pulse (us) at time t_s, through the calibration."""
+    def pulses_at(self, t_s: float | npt.ArrayLike) -> list[float]:
+        """Return every joint's pulse (us) at t_s (s, or per joint), through the calibration."""
         if self._to_pulse is None:
             raise RuntimeError('ActuationChain: no calibration (to_pulse) to make pulses')
         return [f(float(a)) for f, a in zip(self._to_pulse, self.angles_at(t_s))]

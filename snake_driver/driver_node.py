@@ -33,6 +33,7 @@ the lifecycle and calibration.
 
 import dataclasses
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
@@ -40,6 +41,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from snake_driver.actuation import ActuationChain
 from snake_driver.calibration import check_fits_protocol, default_calibration_path
 from snake_driver.calibration import load_calibration
 from snake_driver.commands import RateMeter
@@ -110,7 +112,7 @@ class DriverNode(LifecycleNode):
         self._active = False
         self._mode = 'inactive'
         self._inactive_since = self._now_s()
-        self._link.submit(self._cal.neutral_pulses(), self._ease_speeds())
+        self._ease_to_neutral()
         self._angles = [0.0] * len(self._angles)
         self.get_logger().info('inactive: easing to neutral, joint_commands ignored')
         return super().on_deactivate(state)
@@ -159,6 +161,14 @@ class DriverNode(LifecycleNode):
         self._link = ServoLink(self._protocol, self._cal.channels, self._cal.neutral_pulses(),
                                self._cal.max_speeds_us_s(), config,
                                pulse_limits_us=self._cal.pulse_limits_us())
+        # The stamped commands, on the link's clock; each frame takes its pulses from them.
+        # Its window reaches past the frames' lead: a frame is computed for when it acts.
+        self._chain = ActuationChain(len(names),
+                                     settings.command_extrapolation_s + max(self._link.lead_s),
+                                     [j.pulse_us for j in self._cal.joints],
+                                     curvature=True)
+        self._following = False
+        self._stamp_warned = False
         s = self._link
         self.get_logger().info(
             f'{protocol_name} on {config.port} at {config.baud} baud, calibration {path}: '
@@ -228,19 +238,34 @@ class DriverNode(LifecycleNode):
         self._rate.tick(now)
         for i, a in zip(cmd.keys, cmd.positions):
             self._angles[i] = a
-        pulses = []
         for j, a in zip(self._cal.joints, self._angles):
-            p = j.pulse_us(a)
             lo, hi = j.angle_limits_rad()
             if not lo - 1e-9 <= a <= hi + 1e-9 and j.name not in self._clamp_warned:
                 self._clamp_warned.add(j.name)
                 self.get_logger().warning(
                     f'{j.name} = {a:.3f} rad is outside its pulse limits '
                     f'[{j.min_us:g}, {j.max_us:g}] us ({lo:.3f} .. {hi:.3f} rad): clamped')
-            pulses.append(p)
+        self._chain.command(self._link_time_of(msg.header.stamp, now), cmd.positions,
+                            cmd.velocities, index=cmd.keys)
+        if not self._following:
+            self._link.follow(self._chain.pulses_at)
+            self._following = True
         self._mode = 'active'
-        self._link.submit(pulses)
         self._check_rate()
+
+    def _link_time_of(self, stamp, now_s):
+        """Return a command's stamp on the link's clock (time.monotonic)."""
+        mono = time.monotonic()
+        stamp_s = stamp.sec + stamp.nanosec * 1e-9
+        if stamp_s == 0.0 or abs(stamp_s - now_s) > 1.0:
+            if stamp_s != 0.0 and not self._stamp_warned:
+                self._stamp_warned = True
+                self.get_logger().warning(
+                    f'joint_commands stamped {stamp_s - now_s:+.3f} s from this node\'s clock '
+                    '(use_sim_time set on one node but not the other?): taking each command '
+                    'as of its arrival (said once)')
+            return mono
+        return stamp_s - now_s + mono
 
     def _check_rate(self):
         link_hz = 1.0 / self._link.frame_period_s
@@ -261,7 +286,7 @@ class DriverNode(LifecycleNode):
         if self._active and self._watchdog.expired(now):
             if self._p('on_timeout') == 'neutral':
                 self._mode = 'timeout_neutral'
-                self._link.submit(self._cal.neutral_pulses(), self._ease_speeds())
+                self._ease_to_neutral()
                 self._angles = [0.0] * len(self._angles)
                 action = 'easing to neutral'
             else:
@@ -281,6 +306,11 @@ class DriverNode(LifecycleNode):
                 log.warning(text)
             else:
                 log.error(text)
+
+    def _ease_to_neutral(self):
+        """Leave the commands: ease every servo to neutral at ease_speed_rad_s."""
+        self._following = False
+        self._link.submit(self._cal.neutral_pulses(), self._ease_speeds())
 
     def _ease_speeds(self):
         v = self._p('ease_speed_rad_s')

@@ -39,6 +39,7 @@ import threading
 import time
 import typing
 
+from snake_driver.boards import PULSE_PERIOD_S
 from snake_driver.commands import step_limit
 from snake_driver.protocols import line_time_s, max_frame_rate_hz, ProtocolError
 from snake_driver.protocols import Protocol, Query, QueryResult, StaleReply
@@ -198,6 +199,19 @@ class ServoLink:
          self.frame_rate_limit_hz) = frame_budget(protocol, self.channels,
                                                   config.frame_rate_hz, config.baud,
                                                   config.bits_per_byte)
+        # A frame sent at t acts on channel k at t + lead_s[k]: the bytes up to its command
+        # on the line, the board's latency, then the move's interpolation where the board has
+        # move times (it ends on the target), or half a frame where it sets each target at
+        # once and holds it for a frame; and half a pulse period where the servo sees a new
+        # width only at each pulse. A width held for a while, centred, neither leads nor lags.
+        hi = protocol.pulse_range_us[1]
+        in_bytes = protocol.effect_bytes([(c, hi) for c in self.channels], self.move_time_ms)
+        hold = self.move_time_ms / 1000.0 if protocol.has_move_time else \
+            0.5 * self.frame_period_s
+        hold += 0.5 * (PULSE_PERIOD_S.get(protocol.name) or 0.0)
+        self.lead_s = [line_time_s(b, config.baud, config.bits_per_byte)
+                       + protocol.board_latency_s + hold for b in in_bytes]
+        self._source: typing.Callable[[float], typing.Sequence[float]] | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._finished = threading.Event()
@@ -272,8 +286,23 @@ class ServoLink:
                             f'outside its limits [{lo:g}, {hi:g}] us: clamped to {c:g} us '
                             '(said once per channel)')
         with self._lock:
+            self._source = None
             self._target = clamped
             self._speed = list(speeds)
+            self._released = False
+
+    def follow(self, source: typing.Callable[[float], typing.Sequence[float]]) -> None:
+        """
+        Take every frame's targets from source(t) until the next submit().
+
+        source(t) returns the pulses (us, one per channel) the servos should be at when the
+        frame takes effect on each: t holds, per channel, send time + lead_s[k] on the link's
+        clock (an ActuationChain's pulses_at). They are kept inside the limits, on the grid and within
+        the servos' top speeds like submitted ones.
+        """
+        with self._lock:
+            self._source = source
+            self._speed = list(self._max_speed)
             self._released = False
 
     def targets(self) -> list[float]:
@@ -382,6 +411,7 @@ class ServoLink:
             try:
                 if self._step():
                     break
+                self._sleep(self._clock())
             except (OSError, _Lost, ValueError) as e:
                 # OSError covers serial.SerialException (EIO when a USB adapter goes away).
                 self._count('errors')
@@ -605,7 +635,6 @@ class ServoLink:
                 self._send_query(now)
             else:
                 self._query_deferred = True
-        self._sleep(self._clock())
         return False
 
     def _query_fits(self, now: float) -> bool:
@@ -652,6 +681,13 @@ class ServoLink:
 
     def _frame(self, now: float) -> None:
         dt = self.frame_period_s
+        with self._lock:
+            source = self._source
+        if source is not None:
+            pulses = source([now + lead for lead in self.lead_s])
+            with self._lock:
+                if self._source is source:     # not replaced by a submit() meanwhile
+                    self._target = [self._clamp(i, float(p)) for i, p in enumerate(pulses)]
         with self._lock:
             target = list(self._target)
             speed = list(self._speed)
@@ -788,13 +824,32 @@ class ServoLink:
             with self._lock:
                 self._battery_mv = result.battery_mv
 
-    def _sleep(self, now: float) -> None:
+    # ---------------------------------------------------------------- driven by its owner
+    # The simulation runs this same link on its own clock, without the thread: connect once,
+    # then poll() whenever the clock reaches wake_s().
+
+    def connect_now(self) -> bool:
+        """Connect and initialise the controller on the caller's thread; True when up."""
+        return self._connect()
+
+    def poll(self) -> None:
+        """Do whatever is due at the link's clock now (frames, queries, replies)."""
+        self._step()
+
+    def wake_s(self) -> float:
+        """Return the clock time when poll() next has something to do."""
+        return self._wake(self._clock())
+
+    def _wake(self, now: float) -> float:
         query_t = now if self._query_queue else self._next_query_t
         if self._query_deferred:
             query_t = self._next_frame_t    # it goes in the gap after the next frame
         wake = min(self._next_frame_t, query_t, now + 0.02)
         if self._pending is not None:
             wake = min(wake, now + 0.001)
-        wake = max(wake, self._line_free_t - _PACING_SLACK_S)
+        return max(wake, self._line_free_t - _PACING_SLACK_S)
+
+    def _sleep(self, now: float) -> None:
+        wake = self._wake(now)
         if wake > now:
             self._stop.wait(min(wake - now, 0.02))

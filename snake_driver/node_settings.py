@@ -58,6 +58,10 @@ class DriverSettings:
     frame_rate_hz: float = field(50.0, 'frames sent per second at most (the line may carry '
                                  'fewer); each frame moves in one frame period', 'Hz', 0.5,
                                  1000.0, read_only=True)
+    command_extrapolation_s: float = field(
+        0.05, 'how far past the frames\' lead (line, board, move time) a stamped command is '
+        'followed by its velocity (the actuation chain)', 's', 0.0, 1.0,
+        note='0.0 = up to the lead only')
     command_timeout_s: float = field(0.5, 'no joint_commands for this long means the '
                                      'commander is gone (then on_timeout applies)', 's', 0.0,
                                      3600.0, note='0.0 disables', aliases=('command_timeout',))

@@ -113,6 +113,9 @@ class Protocol:
     # The read-back is the servo's own sensor (a bus servo), valid even after power-up.
     knows_position = False
     settle_tolerance_us = 0.0
+    # From a frame's last byte to the board acting on it: none of the four manuals gives a
+    # figure (docs/hardware.md), so 0; the actuation chain adds it to a frame's lead.
+    board_latency_s = 0.0
 
     def quantize_us(self, pulse_us: float) -> float:
         """Return the pulse (us) the controller actually gets for a requested pulse."""
@@ -122,6 +125,15 @@ class Protocol:
     def encode_move(self, targets: Targets, move_time_ms: float | None) -> bytes:
         """Return one frame moving each (channel, pulse_us) in move_time_ms (ms)."""
         raise NotImplementedError
+
+    def effect_bytes(self, targets: Targets, move_time_ms: float | None) -> list[int]:
+        """
+        Return, per target, how many bytes of its frame are in when its command acts.
+
+        A group move (SSC-32 line, LSC frame, Maestro Set Multiple Targets) acts when its
+        last byte is in, for every channel at once: the default.
+        """
+        return [len(self.encode_move(targets, move_time_ms))] * len(targets)
 
     def encode_init(self, targets: Targets, max_speed_us_s: typing.Sequence[float]) -> bytes:
         """
@@ -328,6 +340,16 @@ class Maestro(Protocol):
         """
         return self._targets(targets)
 
+    def effect_bytes(self, targets: Targets, move_time_ms: float | None) -> list[int]:
+        """Return the bytes in when each target acts: a Set Target acts on its own."""
+        if self.set_multiple:
+            return super().effect_bytes(targets, move_time_ms)
+        out, n = [], 0
+        for t in targets:
+            n += len(self._targets([t]))
+            out.append(n)
+        return out
+
     def encode_init(self, targets: Targets, max_speed_us_s: typing.Sequence[float]) -> bytes:
         """Return Set Speed per channel (units of 0.25 us / 10 ms), then the targets."""
         targets = list(targets)
@@ -503,6 +525,14 @@ class Lx16a(Protocol):
         for ch, pw in targets:
             p = self.position_of(pw)
             out += lx16a_frame(int(ch), LX_MOVE_TIME_WRITE, [p & 0xFF, p >> 8, t & 0xFF, t >> 8])
+        return out
+
+    def effect_bytes(self, targets: Targets, move_time_ms: float | None) -> list[int]:
+        """Return the bytes in when each servo acts: its own packet, one after the other."""
+        out, n = [], 0
+        for t in targets:
+            n += len(self.encode_move([t], move_time_ms))
+            out.append(n)
         return out
 
     def encode_release(self, channels: Channels) -> bytes:

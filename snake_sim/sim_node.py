@@ -50,7 +50,8 @@ from snake_gait.node_support import FieldParameters, run_node
 from snake_sim.evaluation.episode import SeriesRecorder
 from snake_sim.evaluation.report import write_json
 from snake_sim.physics.params import SimNodeSettings, SimParams
-from snake_sim.physics.sensors import advance, CommandFollower, ImuModel
+from snake_sim.physics.actuation import make_actuation
+from snake_sim.physics.sensors import advance, ImuModel
 from snake_sim.physics.sim import SnakeSim
 from snake_sim.replay.bag import BASE_FRAME, CAMERA_FRAME, camera_info_matrices, IMU_FRAME
 from snake_sim.replay.bag import ODOM_FRAME
@@ -110,7 +111,10 @@ class SimNode(Node):
         self._names = list(self.sim.joint_names)
         self._bridge = None            # the serial line, when sim_node stands behind one
         self._known = set(self._names)
-        self._follower = CommandFollower(len(self._names), self._extrapolation)
+        g = self.get_parameter
+        self._follower = make_actuation(g('actuation').value, self._names, self._extrapolation,
+                                        phase_s=g('actuation_phase_s').value,
+                                        baud=g('actuation_baud').value)
         self._imu = ImuModel(self.sim_params)
         self._index = {n: i for i, n in enumerate(self._names)}
         self._cmd_arrival = None       # node-clock seconds of the last good command

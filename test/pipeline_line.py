@@ -17,7 +17,7 @@ Head-correction figures through the ROS pipeline in one process (test helper).
 
 run_pipeline runs snake_sim.evaluation.episode.run_episode(pipeline=True): the gait at 50 Hz in
 sim-owned time, the servos following each command from its own time
-(snake_sim.physics.sensors.CommandFollower), the head IMU of
+(snake_driver.actuation.ActuationChain), the head IMU of
 snake_sim.physics.sensors.ImuModel (rate,
 latency, noise, bias, orientation from SimParams); the same loop the pipeline benchmark
 checks against sim_node and gait_node as processes (test/test_pipeline_nodes.py).

@@ -275,7 +275,8 @@ def test_shutdown_releases_only_once_the_controller_says_the_move_ended(tmp_path
 
 
 def test_submit_is_safe_from_other_threads(rig):
-    emu, _port, link, _path = rig('maestro')
+    # Two threads hammering submit() hold the GIL: replies get a real controller's time.
+    emu, _port, link, _path = rig('maestro', reply_timeout_s=0.3)
     assert wait_for(lambda: link.status().link_up)
     stop = threading.Event()
 

@@ -21,7 +21,8 @@ import pytest
 
 from snake_gait import quaternion
 from snake_sim.physics.params import SimParams
-from snake_sim.physics.sensors import ABSENT_COVARIANCE, CommandFollower, ImuModel
+from snake_driver.actuation import ActuationChain
+from snake_sim.physics.sensors import ABSENT_COVARIANCE, ImuModel
 from snake_sim.physics.sim import SnakeSim
 
 RATE = 240.0
@@ -156,7 +157,7 @@ def test_the_realistic_profile_is_the_issue_s():
 
 
 def test_the_follower_extrapolates_then_holds():
-    f = CommandFollower(2, 0.05)
+    f = ActuationChain(2, 0.05)
     assert not f.active
     f.command(1.0, [0.1, 0.2], [1.0, -2.0])
     pos, vel = f.targets(1.02)
@@ -173,7 +174,7 @@ def test_the_follower_extrapolates_then_holds():
 def test_the_follower_starts_from_the_commands_own_time_not_its_arrival():
     # A 50 Hz command for t = 0.020 s is taken at the physics step before (240 Hz: 0.01667 s)
     # or arrives late (0.025 s): either way the target is where the gait meant it to be then.
-    f = CommandFollower(1, 0.05)
+    f = ActuationChain(1, 0.05)
     f.command(0.020, [0.5], [2.0])
     assert f.targets(0.0166667)[0] == pytest.approx([0.5 - 2.0 * 0.0033333], abs=1e-6)
     assert f.targets(0.025)[0] == pytest.approx([0.51])

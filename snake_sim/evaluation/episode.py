@@ -25,7 +25,8 @@ No camera unless asked (it is most of the cost); a tuner can call this dozens of
 
 pipeline=True runs what the ROS pipeline does (gait_node + sim_node in sim-owned time):
 the gait ticks at command_rate_hz (default 50 Hz, gait_node's rate), the servos follow each
-command as sim_node does between commands (snake_sim.physics.sensors.CommandFollower), and the gait
+command as sim_node does between commands (snake_sim.physics.actuation: the ideal path or a
+board's, through the driver's chain and link), and the gait
 reads the modelled head IMU (snake_sim.physics.sensors.ImuModel: rate, latency, noise, bias,
 orientation from sim_params), every sample delivered since its previous tick with its age.
 """
@@ -42,7 +43,8 @@ from snake_gait.generator import GaitGenerator
 from snake_gait.validation import in_range
 from snake_sim.evaluation.metrics import compute_metrics
 from snake_sim.physics.params import SimParams
-from snake_sim.physics.sensors import CommandFollower, ImuModel
+from snake_sim.physics.actuation import make_actuation
+from snake_sim.physics.sensors import ImuModel
 from snake_sim.physics.sim import SnakeSim
 
 PIPELINE_COMMAND_RATE_HZ = 50.0     # gait_node's default rate_hz
@@ -93,7 +95,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 command_rate_hz=None, settle_cycles=1.0, client=None, gui=False,
                 real_time=False, progress=None, on_step=None, generator=None,
                 metrics_fn=None, pipeline=False,
-                command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None):
+                command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None,
+                actuation='ideal', actuation_phase_s=0.0, actuation_baud=0):
     """
     Run the gait on the simulated snake for duration_s seconds of sim time.
 
@@ -115,7 +118,9 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     are added to it). pipeline: run the ROS pipeline's loop (module docstring):
     command_rate_hz then defaults to 50 Hz and the gait ticks at exact multiples of its
     period (first at one period, as gait_node's timer); command_extrapolation_s: how long the
-    servos follow a command's velocity (sim_node's parameter). Raises ValueError for bad
+    servos follow a command's velocity (sim_node's parameter); actuation, actuation_phase_s,
+    actuation_baud: the command path (sim_node's parameters: 'ideal', or a board through the
+    driver's chain and link, its frames at actuation_phase_s). Raises ValueError for bad
     arguments.
     """
     sp = sim_params if sim_params is not None else SimParams(n_segments=gait_params.n_segments)
@@ -148,7 +153,9 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
         wall0 = time.perf_counter()
         next_report = wall0 + 0.5
         if pipeline:
-            tick = _PipelineTick(sim, gen, cmd_rate, command_extrapolation_s)
+            follower = make_actuation(actuation, sim.joint_names, command_extrapolation_s,
+                                      phase_s=actuation_phase_s, baud=actuation_baud)
+            tick = _PipelineTick(sim, gen, cmd_rate, follower)
         done = False
         for i in range(n_steps):
             if pipeline:
@@ -206,14 +213,14 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
 class _PipelineTick:
     """The gait_node + sim_node loop in sim-owned time, one physics step at a time."""
 
-    def __init__(self, sim, gen, rate_hz, extrapolation_s):
+    def __init__(self, sim, gen, rate_hz, follower):
         self.sim = sim
         self.gen = gen
         self.period_s = 1.0 / rate_hz
         self._period_ns = int(round(1e9 / rate_hz))
         self._last_tick_s = None
         self.imu = ImuModel(sim.params)
-        self.follower = CommandFollower(len(sim.joint_names), extrapolation_s)
+        self.follower = follower       # the command path (snake_sim.physics.actuation)
         self.k = 1                     # the next gait tick is at k periods
         self.pending = []              # IMU samples delivered since the last gait tick
         self.ticked = False

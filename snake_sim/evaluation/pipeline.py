@@ -295,7 +295,10 @@ def run_in_process(run):
     from snake_sim.evaluation.episode import run_episode
     from snake_sim.evaluation.metrics import metrics_after_warmup
     sp = run.sim_params()
-    extrapolation = dict(run.sim_overrides).get('command_extrapolation_s', 0.05)
+    node = dict(run.sim_overrides)
+    extrapolation = node.get('command_extrapolation_s', 0.05)
+    actuation = {k: node[k] for k in ('actuation', 'actuation_phase_s', 'actuation_baud')
+                 if k in node}
 
     def metrics(series, frames, frame_times):
         return metrics_after_warmup(series, run.warmup_s, sp.body_length_m,
@@ -303,7 +306,7 @@ def run_in_process(run):
 
     res = run_episode(run.gait_params(), sp, run.duration_s, pipeline=True,
                       command_rate_hz=1.0 / run.command_period_s,
-                      command_extrapolation_s=extrapolation, metrics_fn=metrics)
+                      command_extrapolation_s=extrapolation, metrics_fn=metrics, **actuation)
     return res.metrics
 
 

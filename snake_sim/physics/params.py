@@ -37,6 +37,11 @@ SCENE_OBJECTS = ('cubes', 'cans', 'step', 'seek')
 GRAVITY_M_S2 = 9.81
 
 
+# The command paths of a simulation (snake_sim.physics.actuation): the ideal one, or a
+# board's, through the driver's own chain and link.
+ACTUATIONS = ('ideal', 'ssc32', 'maestro', 'lsc', 'lx16a')
+
+
 @dataclasses.dataclass(frozen=True)
 class SimParams:
     """
@@ -217,6 +222,15 @@ class SimNodeSettings:
     command_extrapolation_s: float = field(
         0.05, 'between commands, targets follow the command velocity for up to this long (a '
         'servo move time)', 's', 0.0, 1.0, note='0.0 = hold each command')
+    actuation: str = field('ideal', 'command path to the servos: ideal (each command followed '
+                           'at every physics step, only the simulation has it) or a board '
+                           '(the driver\'s actuation chain and link, frames at the board\'s '
+                           'cadence, the board model)', choices=ACTUATIONS, read_only=True)
+    actuation_baud: int = field(0, 'line speed of the simulated board', 'bit/s', 0, 10_000_000,
+                                note='0 = the protocol\'s default', read_only=True)
+    actuation_phase_s: float = field(0.0, 'when the simulated link connects: the phase of its '
+                                     'frames against the gait\'s ticks', 's', 0.0, 1.0,
+                                     read_only=True)
     state_rate_hz: float = field(50.0, 'joint_states, odom, body/odom and TF rate (sim time)',
                                  'Hz', 0.1, 1000.0)
     lockstep: bool = field(False, 'sim-owned time in lockstep with the gait: advance one '

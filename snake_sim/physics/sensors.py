@@ -18,11 +18,11 @@ The head IMU and the command path to the servos as a real robot has them (pure, 
 ImuModel turns the simulator's exact head motion into what an IMU driver would publish:
 samples at imu_rate_hz, each delivered imu_latency_s after it was taken, the gyro with
 white noise, a constant bias and a bias random walk, and the orientation exact, integrated
-from the measured gyro (so it drifts with the bias) or absent. CommandFollower is what the
-servo controller does between two joint commands: it follows each command's velocity for up
-to command_extrapolation_s, then holds. sim_node, the in-process pipeline (run_episode with
-pipeline=True) and the joint_commands replay all use these two classes, so the three paths
-see the same sensors and the same actuators (docs/simulation.md, "Sensor model").
+from the measured gyro (so it drifts with the bias) or absent. sim_node, the in-process
+pipeline (run_episode with pipeline=True) and the joint_commands replay all use it, and the
+same command path (snake_sim.physics.actuation: the ideal one, or the robot's chain, link
+and board), so the three paths see the same sensors and the same actuators
+(docs/simulation.md, "Sensor model").
 """
 
 import collections
@@ -156,53 +156,3 @@ def _rotate_about_z(q: Vec, angle: float) -> tuple[float, float, float, float]:
     x, y, z, w = (float(v) for v in q)
     s, c = math.sin(angle / 2.0), math.cos(angle / 2.0)
     return (c * x - s * y, c * y + s * x, c * z + s * w, c * w - s * z)
-
-
-class CommandFollower:
-    """
-    Servo targets between joint commands: follow each command's velocity, then hold.
-
-    Per joint: after a command (positions p, velocities v) for time t0, the target at t is
-    p + v * (t - t0) with t - t0 clipped to [-extrapolation_s, extrapolation_s], with
-    velocity v until extrapolation_s has passed and 0 after (a servo controller's move time;
-    0.0 holds each command as it came). t0 is the time the gait computed the command for
-    (its stamp), not its arrival: a command that arrives late is followed from where the
-    gait meant it to be by now, and one taken a little before its time (between physics
-    steps) from where it was meant to be then. Without that, commands taken at the physics
-    step before their tick (0-4 ms early, repeating every 5 ticks at 50 Hz) move joint 1 by
-    its speed times the error: a chatter no per-phase correction can remove.
-    Joints never commanded hold their last target (0 at start, or what hold() set).
-    """
-
-    def __init__(self, n_joints: int, extrapolation_s: float) -> None:
-        """n_joints: how many servos; extrapolation_s: s (may be changed live)."""
-        self.extrapolation_s = float(extrapolation_s)
-        self._base = np.zeros(n_joints)
-        self._vel = np.zeros(n_joints)
-        self._t_cmd = np.full(n_joints, -1e9)
-        self.active = False
-
-    def command(self, t_s: float, positions: npt.ArrayLike,
-                velocities: Vec | None = None,
-                index: typing.Iterable[int] | None = None) -> None:
-        """Take a command for sim time t_s (s): positions (rad), velocities (rad/s) or None."""
-        idx = slice(None) if index is None else list(index)
-        self._base[idx] = positions
-        self._vel[idx] = 0.0 if velocities is None or len(velocities) == 0 else velocities
-        self._t_cmd[idx] = t_s
-        self.active = True
-
-    def hold(self, positions: npt.ArrayLike) -> None:
-        """Hold positions (rad, every joint) with no velocity until the next command."""
-        self._base[:] = positions
-        self._vel[:] = 0.0
-        self._t_cmd[:] = -1e9
-        self.active = False
-
-    def targets(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """Return (positions rad, velocities rad/s) of every joint at sim time t_s."""
-        age = t_s - self._t_cmd
-        ext = self.extrapolation_s
-        pos = self._base + self._vel * np.clip(age, -ext, ext)
-        vel = np.where(age <= self.extrapolation_s, self._vel, 0.0)
-        return pos, vel

@@ -54,7 +54,7 @@ from snake_gait.teleop import next_in_cycle
 from snake_gait.teleop import Teleop
 from snake_gait.teleop import TeleopParams
 from snake_gait.validation import in_range
-from snake_sim.physics.sensors import CommandFollower
+from snake_driver.actuation import ActuationChain
 
 KINDS = ('joy', 'gait_command', 'joint_commands')
 PRIORITY = ('joint_commands', 'gait_command', 'joy')     # when a bag has several
@@ -533,7 +533,7 @@ class JointCommandDriver:
         self.stats = stats
         self.extrapolation_s = extrapolation_s
         self._index = {n: i for i, n in enumerate(self.names)}
-        self._follower = CommandFollower(len(self.names), extrapolation_s)
+        self._follower = ActuationChain(len(self.names), extrapolation_s)
         self._feed = _Feed(recording, start_offset_s)
         self._t = 0.0
 
