@@ -114,7 +114,8 @@ class SimNode(Node):
         g = self.get_parameter
         self._follower = make_actuation(g('actuation').value, self._names, self._extrapolation,
                                         phase_s=g('actuation_phase_s').value,
-                                        baud=g('actuation_baud').value)
+                                        baud=g('actuation_baud').value,
+                                        step_s=self.sim_params.dt_s)
         self._imu = ImuModel(self.sim_params)
         self._index = {n: i for i, n in enumerate(self._names)}
         self._cmd_arrival = None       # node-clock seconds of the last good command

@@ -154,7 +154,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
         next_report = wall0 + 0.5
         if pipeline:
             follower = make_actuation(actuation, sim.joint_names, command_extrapolation_s,
-                                      phase_s=actuation_phase_s, baud=actuation_baud)
+                                      phase_s=actuation_phase_s, baud=actuation_baud,
+                                      step_s=sp.dt_s)
             tick = _PipelineTick(sim, gen, cmd_rate, follower)
         done = False
         for i in range(n_steps):

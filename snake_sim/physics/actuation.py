@@ -32,12 +32,13 @@ What only the simulation has here: the board and the line never fail, and the fr
 phase against the gait's ticks is set (phase_s), where on the robot it is whatever it is.
 """
 
+import math
 import typing
 
 import numpy as np
 import numpy.typing as npt
 from snake_driver.actuation import ActuationChain
-from snake_driver.boards import SimulatedBoard
+from snake_driver.boards import PULSE_PERIOD_S, SimulatedBoard
 from snake_driver.calibration import Calibration
 from snake_driver.link import LinkConfig, ServoLink
 from snake_driver.protocols import make_protocol
@@ -108,14 +109,14 @@ class BoardActuation:
     calibration); baud: 0 = the protocol's default; frame_rate_hz: driver_node's
     frame_rate_hz; extrapolation_s: the chain's window; phase_s: when the link connects
     (and so the phase of its frames against the gait's ticks), sim time; query_rate_hz and
-    readback as driver_node's. The same interface as ActuationChain: command(), targets(),
-    hold(), active.
+    readback as driver_node's; step_s: the physics step. The same interface as
+    ActuationChain: command(), targets(), hold(), active.
     """
 
     def __init__(self, protocol: str, calibration: Calibration, baud: int = 0,
                  frame_rate_hz: float = 50.0, extrapolation_s: float = 0.05,
                  phase_s: float = 0.0, query_rate_hz: float = 10.0,
-                 readback: bool = True) -> None:
+                 readback: bool = True, step_s: float = 1.0 / 240.0) -> None:
         """Build the chain, the link and the board; the link connects at phase_s."""
         proto = make_protocol(protocol)
         baud = int(baud) or proto.default_baud
@@ -133,6 +134,8 @@ class BoardActuation:
         self.chain = ActuationChain(len(joints), extrapolation_s + max(self.link.lead_s),
                                     [j.pulse_us for j in joints], curvature=True)
         self.phase_s = float(phase_s)
+        self.step_s = float(step_s)
+        self._pulse_period_s = PULSE_PERIOD_S.get(protocol) or 0.0
         self._connected = False
         self._wake = self.phase_s
         self._hold = np.zeros(len(joints))
@@ -158,6 +161,7 @@ class BoardActuation:
                 velocities: npt.ArrayLike | None = None,
                 index: typing.Iterable[int] | None = None) -> None:
         """Take a gait command computed for sim time t_s (see ActuationChain.command)."""
+        self.advance(t_s)             # the frames sent before it do not know it
         self.chain.command(t_s, positions, velocities, index)
 
     def hold(self, positions: npt.ArrayLike) -> None:
@@ -184,9 +188,24 @@ class BoardActuation:
         self._t = max(self._t, t_s)
 
     def targets(self, t_s: float) -> tuple[Vec, Vec]:
-        """Return (angles rad, velocities 0) the servos are driven to at sim time t_s."""
-        self.advance(t_s)
-        pos = np.asarray(self.board.joint_targets(t_s), dtype=float)
+        """
+        Return (angles rad, velocities 0): the servos' targets over the step from t_s.
+
+        The mean over the physics step [t_s, t_s + step_s] of what the board outputs: a
+        servo sees a new pulse width at its pulse's edge, which falls between two physics
+        steps; sampled at the steps instead, the edges would seem to come up to a step late
+        in a pattern that repeats (every 5 pulses at 240 Hz), a ripple no robot has.
+        """
+        t1 = t_s + self.step_s
+        self.advance(t1)
+        a = np.asarray(self.board.joint_targets(t_s), dtype=float)
+        b = np.asarray(self.board.joint_targets(t1), dtype=float)
+        if self._pulse_period_s > 0.0:
+            edge = math.floor(t1 / self._pulse_period_s + 1e-9) * self._pulse_period_s
+            before = min(max((edge - t_s) / self.step_s, 0.0), 1.0) if edge > t_s else 1.0
+        else:
+            before = 0.5                 # a moving width is linear over a step
+        pos = before * a + (1.0 - before) * b
         # Before the first pulse (and for a limp servo) there is no target: hold the pose.
         pos = np.where(np.isfinite(pos), pos, self._hold)
         return pos, np.zeros_like(pos)
@@ -194,14 +213,14 @@ class BoardActuation:
 
 def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s: float,
                    phase_s: float = 0.0, baud: int = 0, calibration_file: str = '',
-                   frame_rate_hz: float = 50.0) -> typing.Any:
+                   frame_rate_hz: float = 50.0, step_s: float = 1.0 / 240.0) -> typing.Any:
     """
     Return the command path of a simulation: 'ideal' or a board's name.
 
     'ideal' is an ActuationChain followed at every physics step: only the simulation has
     it (no frames, no line, no board). A board name is a BoardActuation with that board's
     packaged calibration for the seed robot (driver_node's default) unless
-    calibration_file names one.
+    calibration_file names one; step_s: the physics step (s).
     """
     from snake_gait.validation import one_of
     one_of('actuation', name, ACTUATIONS)
@@ -212,4 +231,4 @@ def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s
     path = calibration_file or default_calibration_path(DEFAULT_CALIBRATIONS[name])
     return BoardActuation(name, load_calibration(path, joint_names), baud=baud,
                           frame_rate_hz=frame_rate_hz, extrapolation_s=extrapolation_s,
-                          phase_s=phase_s)
+                          phase_s=phase_s, step_s=step_s)
