@@ -84,7 +84,8 @@ def test_the_driver_moves_the_simulated_snake_through_the_serial_line(ros, tmp_p
         return (sim_states and abs(position(sim_states, 'joint_1_yaw') - 0.3) < 0.02
                 and abs(position(sim_states, 'joint_4_yaw') + 0.2) < 0.02)
     # The driver eases at its speed limit, the board moves, the servo model follows.
-    assert ros.spin_until(followed, 10.0)
+    assert ros.spin_until(followed, 10.0), [
+        (n, round(position(sim_states, n), 4)) for n in ('joint_1_yaw', 'joint_4_yaw')]
     # Not commanded: it comes back to neutral (its neighbours' moves push it within its
     # play and deadband while they move).
     assert ros.spin_until(lambda: abs(position(sim_states, 'joint_2_yaw')) < 0.01, 5.0)

@@ -102,8 +102,7 @@ def test_backlash_shows_as_the_hysteresis_of_a_slow_reversal():
     prof = PROFILES['hs422']
     tight = dataclasses.replace(prof, backlash_rad=0.0)
     with_play, without = hysteresis(prof), hysteresis(tight)
-    # The play adds itself to the width of the loop (deadband and lag) when a load (the
-    # ground's friction) keeps the joint against one side of it.
+    # The play adds itself to the width of the loop's own hysteresis (deadband and lag).
     assert with_play - without == pytest.approx(prof.backlash_rad, rel=0.3)
     assert without > 0.0
 
@@ -143,8 +142,9 @@ def test_speed_drops_with_load_along_the_torque_speed_line():
 
 def test_a_servo_without_pulses_goes_limp():
     bank = ServoBank(PROFILES['lx16a'], 2)
-    vel, force = bank.command([math.nan, 0.5], [0.0, 0.0], [0.0, 0.0], 1 / 240)
+    pos, vel, force = bank.command([math.nan, 0.5], [0.1, 0.0], [0.0, 0.0], 1 / 240)
     assert force[0] == PROFILES['lx16a'].gear_friction_n_m and vel[0] == 0.0
+    assert pos[0] == 0.1                       # it stays where it is, held by friction only
     assert vel[1] > 0.0
 
 

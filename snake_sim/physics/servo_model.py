@@ -17,8 +17,8 @@ Hobby servos as they are: deadband, resolution, backlash, loop lag, torque-speed
 
     bank = ServoBank(PROFILES['lx16a'], n_joints)
     bank.reset(joint_positions)
-    velocities, forces = bank.command(targets_rad, joint_positions, joint_velocities, dt_s)
-    # -> PyBullet VELOCITY_CONTROL per joint, every physics step (snake_sim.physics.sim)
+    pos, vel, force = bank.command(targets_rad, joint_positions, joint_velocities, dt_s)
+    # -> PyBullet POSITION_CONTROL per joint, every physics step (snake_sim.physics.sim)
 
 One servo is a motor and gear train with a position loop, and play between it and the
 joint that the loop does not see:
@@ -31,15 +31,17 @@ joint that the loop does not see:
   the loop's lag is a first-order one of time constant 1 / kp;
 - torque-speed line: driving, the motor gives at most stall x (1 - |speed| / no-load
   speed), so a loaded servo is slower than its no-load speed;
-- backlash_rad (full play): the joint moves freely (against the gear friction only) within
-  +- backlash / 2 of the servo's own position; after a reversal the servo crosses the gap
-  before it moves the joint again, and a load keeps the joint at one edge: a slow reversal
-  under load shows the play as hysteresis. The play is lumped: gear mesh, the output
-  spline and horn, the part of the train the potentiometer does not see.
+- backlash_rad (full play) as lost motion: the joint stays where the gear train last left
+  it until the servo, after a reversal, has crossed the play and pushes it from the other
+  side (a play operator); a slow reversal shows the play as hysteresis. The play is
+  lumped: gear mesh, the output spline and horn, what the potentiometer does not see.
+  Simplified: a load does not move the joint across the play (the fixed physics step
+  cannot resolve the impacts a free joint would make); the gear train holds it stiffly
+  (OUTPUT_GAIN) up to the motor's torque;
+- gear_friction_n_m: all that holds a servo that gets no pulse (a NaN target): limp.
 
-A NaN target is a servo that gets no pulse: the motor is off and not braked (it only
-drags with the gear friction). Profiles carry their datasheet values and the source of
-each; an estimate says so (docs/hardware.md has the table).
+Profiles carry their datasheet values and the source of each; an estimate says so
+(docs/hardware.md has the table).
 """
 
 import dataclasses
@@ -49,6 +51,12 @@ import numpy as np
 import numpy.typing as npt
 
 KG_CM = 0.0980665                   # N m per kg cm
+# The gear train's hold on the joint (PyBullet positionGain): stiff, a quarter of the error
+# closed per step.
+OUTPUT_GAIN = 0.25
+# How far past its play a joint stalled by a load lets the servo run (the gear train's
+# give), rad.
+STALL_SLIP_RAD = math.radians(0.1)
 # A small DC motor's mechanical time constant (an estimate: 10-20 ms is usual for the coreless
 # and brushed motors of hobby servos).
 MOTOR_TIME_CONSTANT_S = 0.015
@@ -141,29 +149,34 @@ def _quantise(x: npt.NDArray[np.float64], step: float) -> npt.NDArray[np.float64
 
 class ServoBank:
     """
-    n servos of one profile, as motor commands for PyBullet's VELOCITY_CONTROL each step.
+    n servos of one profile, as position motor commands for PyBullet, every physics step.
 
-    State: each servo's own position (rad at the joint, the side of the play the loop
-    sees). command() returns (target velocities rad/s, force limits N m).
+    State: each servo's own position (motor_rad, what its loop sees, rad at the joint) and
+    where its gear train holds the joint (output_rad). command() returns (target positions
+    rad, target velocities rad/s, force limits N m) for POSITION_CONTROL with
+    OUTPUT_GAIN: the gear train holds the joint stiffly at output_rad, up to the force.
     """
 
     def __init__(self, prof: ServoProfile, n: int) -> None:
         """Make n servos at rest at angle 0."""
         self.profile = prof
         self.motor_rad = np.zeros(n)
+        self.output_rad = np.zeros(n)
         self.speed_rad_s = np.zeros(n)
 
     def reset(self, positions: npt.ArrayLike) -> None:
-        """Put each motor side where the output is (the gap centred)."""
+        """Put each servo and its output where the joint is (the play centred)."""
         self.motor_rad = np.array(positions, dtype=float)
+        self.output_rad = self.motor_rad.copy()
         self.speed_rad_s = np.zeros(self.motor_rad.shape)
 
     def command(self, targets: npt.ArrayLike, q: npt.ArrayLike, qd: npt.ArrayLike,
-                dt_s: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+                dt_s: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64],
+                                      npt.NDArray[np.float64]]:
         """
-        Return (velocity, force limit) per joint for one physics step of dt_s.
+        Return (position, velocity, force limit) per joint for one physics step of dt_s.
 
-        targets: the servo targets, rad (NaN: no pulse); q, qd: the output angles (rad) and
+        targets: the servo targets, rad (NaN: no pulse); q, qd: the joint angles (rad) and
         speeds (rad/s) now.
         """
         p = self.profile
@@ -171,33 +184,25 @@ class ServoBank:
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
         h = p.backlash_rad / 2.0
-        lo, hi = q - h, q + h
-        m = np.clip(self.motor_rad, lo, hi)   # the output drags the motor side at the edges
         limp = ~np.isfinite(tgt)
+        # A joint held back by a load beyond the servo's torque holds the servo back too.
+        m = np.clip(self.motor_rad, q - h - STALL_SLIP_RAD, q + h + STALL_SLIP_RAD)
         err = _quantise(np.where(limp, m, tgt), p.resolution_rad) - _quantise(
             m, p.resolution_rad)
         drive = (np.abs(err) > p.deadband_rad / 2.0 + 1e-12) & ~limp
         w0 = p.no_load_speed_rad_s
         demand = np.where(drive, np.clip(p.kp_per_s * err, -w0, w0), 0.0)
-
-        # Driving, the motor side crosses the gap at the demanded speed (its inertia and
-        # friction are small beside the output's), then pushes the output.
-        moved = m + demand * dt_s
-        pushing = drive & (((demand > 0.0) & (moved >= hi)) | ((demand < 0.0) & (moved <= lo)))
-        # Braked (in the band), the output that reaches an edge moving outwards leans on
-        # the gear train, which holds it up to the stall torque.
-        leaning = ~drive & ~limp & (((m <= lo) & (qd > 0.0)) | ((m >= hi) & (qd < 0.0)))
-        self.motor_rad = np.clip(moved, lo, hi)
+        m = m + demand * dt_s
+        # Lost motion: the output moves only when the servo pushes it at an edge of the play.
+        out = np.where(limp, q, np.clip(self.output_rad, m - h, m + h))
+        out_vel = (out - self.output_rad) / dt_s
+        self.motor_rad, self.output_rad = np.where(limp, q, m), out
 
         # The motor's speed for its torque-speed line: the joint's, through the motor's
-        # mechanical time constant (reading the last step's speed raw would chatter).
+        # mechanical time constant.
         self.speed_rad_s += (qd - self.speed_rad_s) * min(1.0, dt_s / MOTOR_TIME_CONSTANT_S)
-        s = self.speed_rad_s
-        speed_in_drive = np.where(demand * s > 0.0, np.abs(s), 0.0)
-        available = p.stall_torque_n_m * np.clip(1.0 - speed_in_drive / w0, 0.0, 1.0)
-        if h == 0.0:     # no play: the motor is always in mesh, driving or braked
-            pushing, leaning = drive, ~drive & ~limp
-        vel = np.where(pushing, demand, 0.0)
-        force = np.where(pushing, available,
-                         np.where(leaning, p.stall_torque_n_m, p.gear_friction_n_m))
-        return vel, force
+        line = p.stall_torque_n_m * np.clip(1.0 - np.abs(self.speed_rad_s) / w0, 0.0, 1.0)
+        driving = drive & (out_vel * demand > 0.0)
+        force = np.where(limp, p.gear_friction_n_m,
+                         np.where(driving, line, p.stall_torque_n_m))
+        return out, np.where(limp, 0.0, out_vel), force

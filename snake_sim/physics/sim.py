@@ -45,7 +45,8 @@ from snake_gait.joints import joint_names
 from snake_sim.physics import ground
 from snake_sim.physics import scene
 from snake_sim.physics.params import GRAVITY_M_S2, SimParams
-from snake_sim.physics.servo_model import profile as servo_profile, ServoBank, ServoProfile
+from snake_sim.physics.servo_model import OUTPUT_GAIN, profile as servo_profile
+from snake_sim.physics.servo_model import ServoBank, ServoProfile
 
 
 def camera_intrinsics(width_px: int, height_px: int,
@@ -194,28 +195,33 @@ class SnakeSim:
         # velocity motors, and it is the only call that sets the speed limit, which later
         # setJointMotorControlArray calls keep.
         p = self.params
+        prof = self._servo_profile
+        if prof is None and p.servo_profile != 'ideal':
+            prof = servo_profile(p.servo_profile)
+        # With a servo model, its no-load speed (its torque-speed line below it).
+        top = p.servo_max_speed_rad_s if prof is None else prof.no_load_speed_rad_s
         for j in self._joint_idx:
             self.client.setJointMotorControl2(
                 self.body, j, pybullet.POSITION_CONTROL, targetPosition=0.0,
                 targetVelocity=0.0, force=p.servo_max_torque_n_m, positionGain=self._kp,
-                velocityGain=1.0, maxVelocity=p.servo_max_speed_rad_s)
+                velocityGain=1.0, maxVelocity=top)
         self._sent_pos = np.zeros(len(self._joint_idx))
         self._sent_vel = np.zeros(len(self._joint_idx))
         self._servos: ServoBank | None = None
-        prof = self._servo_profile
-        if prof is None and p.servo_profile != 'ideal':
-            prof = servo_profile(p.servo_profile)
         if prof is not None:
-            # The hobby servo model drives each joint's velocity motor every physics step.
+            # The hobby servo model commands each joint's motor every physics step.
             self._servos = ServoBank(prof, len(self._joint_idx))
 
     def _drive_servos(self) -> None:
         assert self._servos is not None
         q = [s[0] for s in self._js]
         qd = [s[1] for s in self._js]
-        vel, force = self._servos.command(self._targets, q, qd, self.params.dt_s)
-        self._motor_fn(self.body, self._joint_idx, pybullet.VELOCITY_CONTROL,
-                       targetVelocities=vel.tolist(), forces=force.tolist())
+        pos, vel, force = self._servos.command(self._targets, q, qd, self.params.dt_s)
+        k = len(self._joint_idx)
+        self._motor_fn(self.body, self._joint_idx, pybullet.POSITION_CONTROL,
+                       targetPositions=pos.tolist(), targetVelocities=vel.tolist(),
+                       forces=force.tolist(), positionGains=[OUTPUT_GAIN] * k,
+                       velocityGains=[1.0] * k)
 
     def _send(self) -> None:
         p = self.params
