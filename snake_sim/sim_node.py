@@ -204,8 +204,11 @@ class SimNode(Node):
         return SerialBridge(board, g('serial_port').value, self._board_time_s)
 
     def _board_time_s(self):
-        # The bridge thread stamps each read with the sim time of this wall instant.
-        return self._sim_at_wall0 + (self._wall.now() - self._wall0).nanoseconds * 1e-9
+        # The board runs on the steady wall clock, as the driver does (seconds since start):
+        # it never jumps back. The physics reads it at the wall instant of its own sim time,
+        # which runs ahead when the simulation drops a backlog it cannot catch up with (the
+        # servos then catch up with the board, as after a stall).
+        return (self._wall.now() - self._wall0).nanoseconds * 1e-9
 
     def _serial_text(self):
         if self._bridge is None:
@@ -215,7 +218,7 @@ class SimNode(Node):
                 f'{self._bridge.path}')
 
     def _apply_serial(self):
-        targets = self._bridge.joint_targets(self.sim.time_s)
+        targets = self._bridge.joint_targets(self.sim.time_s - self._sim_at_wall0)
         pos = np.full(len(self._names), math.nan)
         pos[self._serial_index] = targets
         self.sim.set_servo_targets(pos)

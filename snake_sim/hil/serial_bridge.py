@@ -17,18 +17,19 @@ The simulation behind a serial line: a pty the real driver_node opens (no rclpy)
 
     board = SimulatedBoard('ssc32', calibration)          # snake_driver.boards
     bridge = SerialBridge(board, '/tmp/snake_servo', clock)
-    ...  bridge.joint_targets(sim_time_s)                  # every physics step
+    ...  bridge.joint_targets(board_time_s)                # every physics step
     bridge.close()
 
 SerialBridge makes a pseudo-terminal, puts a symlink to its slave at path (the `port` the
 driver is given), and serves the master on its own thread: every read is fed to the board
-stamped with clock() (the board's time: the simulation's clock, sim time, mapped from the
-wall clock), and the board's replies (position read-back, version, heartbeat, battery) are
-written back. The driver's bytes therefore meet the same board model, line time and move
-interpolation as on the robot; the servos follow the board's output pulses through the
-calibration (pulse -> angle). Bytes that arrive in one read share its time: a pty
-delivers what the driver wrote since the last read at once (the line time the board adds
-spreads them again, 10 bits a byte at its baud rate).
+stamped with clock() (the board's time: sim_node gives the steady wall clock, which never
+jumps back, and reads the targets at the wall instant of its sim time), and the replies
+(position read-back, version, heartbeat, battery) are written back. The driver's bytes
+therefore meet the same board model, line time and move interpolation as on the robot;
+the servos follow the board's output pulses through the calibration (pulse -> angle).
+Bytes that arrive in one read share its time: a pty delivers what the driver wrote since
+the last read at once (the line time the board adds spreads them again, 10 bits a byte at
+its baud rate).
 """
 
 import os
