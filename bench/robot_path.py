@@ -172,7 +172,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     rows = _pool(jobs, _one, a.jobs)
     print(f'# bench/robot_path.py: {len(rows)} runs in {time.perf_counter() - t0:.0f} s '
-          f'(in process, the robot\'s chain, link and board model, realistic IMU; '
+          "(in process, the robot's chain, link and board model, realistic IMU; "
           f'{a.warmup_s:g} s warm-up, {a.measure_s:g} s measured)')
     print('| board | servo | mode | filtered peak worst / median / best | unfiltered worst | '
           'RMS worst | ratio peak (worst) | ratio unfiltered (worst) | ratio RMS (worst) |')
@@ -215,8 +215,8 @@ def main(argv=None):
             t_full = fb['full_amplitude_s']
             cells = [time_to_ratio(fb['cycles'], off['cycles'], s0, s1)
                      for s0, s1 in ((t_full, 20.0), (20.0, 40.0), (40.0, 60.0))]
-            print(f'| {b} | ' + ' | '.join('never' if c is None else f'{c:.1f}'
-                                          for c in cells) + ' |')
+            text = ' | '.join('never' if c is None else f'{c:.1f}' for c in cells)
+            print(f'| {b} | {text} |')
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, 'robot_path.json'), 'w', encoding='utf-8') as f:
         json.dump({'runs': rows, 'table': table, 'steps': steps}, f, indent=1)

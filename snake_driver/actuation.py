@@ -141,3 +141,30 @@ class ActuationChain:
         if self._to_pulse is None:
             raise RuntimeError('ActuationChain: no calibration (to_pulse) to make pulses')
         return [f(float(a)) for f, a in zip(self._to_pulse, self.angles_at(t_s))]
+
+
+def servo_chain(protocol: typing.Any, calibration: typing.Any, config: typing.Any,
+                extrapolation_s: float,
+                serial_factory: typing.Callable[..., typing.Any] | None = None,
+                clock: typing.Callable[[], float] | None = None
+                ) -> tuple[typing.Any, 'ActuationChain']:
+    """
+    Return (ServoLink, ActuationChain): the link to a controller and the chain it follows.
+
+    What driver_node drives the robot with and the simulation drives its board model with
+    (snake_sim.physics.actuation): the link starts at the calibration's neutral pulses,
+    limited to its pulse limits and the servos' top speeds; the chain's window reaches
+    extrapolation_s past the frames' lead (a frame is computed for when it acts), and it
+    extrapolates with the commands' curvature. protocol: a snake_driver.protocols.Protocol;
+    calibration: a snake_driver.calibration.Calibration; config: a LinkConfig.
+    """
+    from snake_driver.link import ServoLink
+    kwargs: dict[str, typing.Any] = {'serial_factory': serial_factory}
+    if clock is not None:
+        kwargs['clock'] = clock
+    link = ServoLink(protocol, calibration.channels, calibration.neutral_pulses(),
+                     calibration.max_speeds_us_s(), config,
+                     pulse_limits_us=calibration.pulse_limits_us(), **kwargs)
+    chain = ActuationChain(len(calibration.joints), extrapolation_s + max(link.lead_s),
+                           [j.pulse_us for j in calibration.joints], curvature=True)
+    return link, chain

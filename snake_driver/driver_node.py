@@ -41,11 +41,11 @@ from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from snake_driver.actuation import ActuationChain
+from snake_driver.actuation import servo_chain
 from snake_driver.calibration import check_fits_protocol, default_calibration_path
 from snake_driver.calibration import load_calibration
 from snake_driver.commands import RateMeter
-from snake_driver.link import LinkConfig, ServoLink
+from snake_driver.link import LinkConfig
 from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import maestro_error_text, make_protocol
 from snake_gait.callback_guard import CallbackGuard
@@ -158,15 +158,10 @@ class DriverNode(LifecycleNode):
         self._rate_warned = False
         self._clamp_warned = set()
         self._mode = 'waiting'
-        self._link = ServoLink(self._protocol, self._cal.channels, self._cal.neutral_pulses(),
-                               self._cal.max_speeds_us_s(), config,
-                               pulse_limits_us=self._cal.pulse_limits_us())
-        # The stamped commands, on the link's clock; each frame takes its pulses from them.
-        # Its window reaches past the frames' lead: a frame is computed for when it acts.
-        self._chain = ActuationChain(len(names),
-                                     settings.command_extrapolation_s + max(self._link.lead_s),
-                                     [j.pulse_us for j in self._cal.joints],
-                                     curvature=True)
+        # The link and the stamped commands it follows (on its clock): one chain for the
+        # robot and the simulation (snake_driver.actuation.servo_chain).
+        self._link, self._chain = servo_chain(self._protocol, self._cal, config,
+                                              settings.command_extrapolation_s)
         self._following = False
         self._stamp_warned = False
         s = self._link
@@ -261,7 +256,7 @@ class DriverNode(LifecycleNode):
             if stamp_s != 0.0 and not self._stamp_warned:
                 self._stamp_warned = True
                 self.get_logger().warning(
-                    f'joint_commands stamped {stamp_s - now_s:+.3f} s from this node\'s clock '
+                    f"joint_commands stamped {stamp_s - now_s:+.3f} s from this node's clock "
                     '(use_sim_time set on one node but not the other?): taking each command '
                     'as of its arrival (said once)')
             return mono

@@ -37,10 +37,10 @@ import typing
 
 import numpy as np
 import numpy.typing as npt
-from snake_driver.actuation import ActuationChain
+from snake_driver.actuation import ActuationChain, servo_chain
 from snake_driver.boards import PULSE_PERIOD_S, SimulatedBoard
 from snake_driver.calibration import Calibration
-from snake_driver.link import LinkConfig, ServoLink
+from snake_driver.link import LinkConfig
 from snake_driver.protocols import make_protocol
 from snake_sim.physics.params import ACTUATIONS
 
@@ -106,39 +106,42 @@ class BoardActuation:
     Stamped gait commands -> the driver's chain and link -> a board model -> joint angles.
 
     protocol: ssc32, maestro, lsc or lx16a; calibration: the robot's (snake_driver.
-    calibration); baud: 0 = the protocol's default; frame_rate_hz: driver_node's
-    frame_rate_hz; extrapolation_s: the chain's window; phase_s: when the link connects
-    (and so the phase of its frames against the gait's ticks), sim time; query_rate_hz and
-    readback as driver_node's; step_s: the physics step. The same interface as
+    calibration); baud: 0 = the protocol's default; frame_rate_hz, extrapolation_s (the
+    chain's window past the lead), query_rate_hz, readback: driver_node's parameters (None:
+    its defaults); phase_s: when the link connects (and so the phase of its frames against
+    the gait's ticks), sim time; step_s: the physics step. The same interface as
     ActuationChain: command(), targets(), hold(), active.
     """
 
     def __init__(self, protocol: str, calibration: Calibration, baud: int = 0,
-                 frame_rate_hz: float = 50.0, extrapolation_s: float = 0.05,
-                 phase_s: float = 0.0, query_rate_hz: float = 10.0,
-                 readback: bool = True, step_s: float = 1.0 / 240.0) -> None:
+                 frame_rate_hz: float | None = None, extrapolation_s: float | None = None,
+                 phase_s: float = 0.0, query_rate_hz: float | None = None,
+                 readback: bool | None = None, step_s: float = 1.0 / 240.0) -> None:
         """Build the chain, the link and the board; the link connects at phase_s."""
+        from snake_driver.node_settings import DriverSettings
+        drv = DriverSettings()        # None: as driver_node runs by default
+        frame_rate_hz = drv.frame_rate_hz if frame_rate_hz is None else frame_rate_hz
+        extrapolation_s = drv.command_extrapolation_s if extrapolation_s is None \
+            else extrapolation_s
+        query_rate_hz = drv.query_rate_hz if query_rate_hz is None else query_rate_hz
+        readback = drv.readback if readback is None else readback
         proto = make_protocol(protocol)
         baud = int(baud) or proto.default_baud
         self.calibration = calibration
         self.board = SimulatedBoard(protocol, calibration, baud=baud)
         self._t = 0.0
         self.line = SimulatedLine(self.board, self._now)
-        joints = calibration.joints
         config = LinkConfig(port='sim', baud=baud, frame_rate_hz=frame_rate_hz,
                             readback=readback, query_rate_hz=query_rate_hz)
-        self.link = ServoLink(proto, calibration.channels, calibration.neutral_pulses(),
-                              calibration.max_speeds_us_s(), config,
-                              serial_factory=lambda **_kw: self.line, clock=self._now,
-                              pulse_limits_us=calibration.pulse_limits_us())
-        self.chain = ActuationChain(len(joints), extrapolation_s + max(self.link.lead_s),
-                                    [j.pulse_us for j in joints], curvature=True)
+        self.link, self.chain = servo_chain(proto, calibration, config, extrapolation_s,
+                                            serial_factory=lambda **_kw: self.line,
+                                            clock=self._now)
         self.phase_s = float(phase_s)
         self.step_s = float(step_s)
         self._pulse_period_s = PULSE_PERIOD_S.get(protocol) or 0.0
         self._connected = False
         self._wake = self.phase_s
-        self._hold = np.zeros(len(joints))
+        self._hold = np.zeros(len(calibration.joints))
 
     def _now(self) -> float:
         return self._t
@@ -213,7 +216,8 @@ class BoardActuation:
 
 def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s: float,
                    phase_s: float = 0.0, baud: int = 0, calibration_file: str = '',
-                   frame_rate_hz: float = 50.0, step_s: float = 1.0 / 240.0) -> typing.Any:
+                   frame_rate_hz: float | None = None,
+                   step_s: float = 1.0 / 240.0) -> typing.Any:
     """
     Return the command path of a simulation: 'ideal' or a board's name.
 
