@@ -274,6 +274,23 @@ class _Progress:
                          ' m/s\n')
 
 
+def _print_compare(summary):
+    """Print the comparison's headline: the peaks, their windows, and the learning."""
+    from snake_sim.evaluation.report import learning_text, window_text
+    off_label, on_label = summary['runs'][0], summary['runs'][-1]
+    row = summary['table']['head_yaw_rate_deg_s.peak']
+    off, on = row[off_label], row[on_label]
+    if off is None or not on:
+        return
+    w = summary['windows']
+    print(f'peak head yaw rate over the last {w[off_label]["cycles"]} steady cycles of each '
+          f'run: {off_label} {off:.1f} deg/s ({window_text(w[off_label])}), {on_label} '
+          f'{on:.1f} deg/s ({window_text(w[on_label])}): {off / on:.1f}x lower')
+    text = learning_text(summary['learning'])
+    if text:
+        print(f'learning: {text} (compare/learning.png)')
+
+
 def main(argv=None):
     """Run snake-sim; returns the exit status (0 done, 2 bad arguments, 1 failure)."""
     return run_main('snake-sim', _main, argv)
@@ -321,14 +338,10 @@ def _main(argv):
             if not args.compare:
                 print(f'wrote {os.path.join(out_dir, "report.json")}')
         if args.compare:
-            write_compare(results, reports, os.path.join(args.out, 'compare'),
-                          video=not args.no_video)
-            off = reports['uncorrected']['head_yaw_rate_deg_s']['peak']
-            on = reports['corrected']['head_yaw_rate_deg_s']['peak']
-            if off is not None and on:
-                print(f'peak head yaw rate: uncorrected {off:.1f} deg/s, corrected '
-                      f'{on:.1f} deg/s ({off / on:.1f}x lower)')
-            print(f'wrote {os.path.join(args.out, "compare", "index.md")}')
+            summary = write_compare(results, reports, os.path.join(args.out, 'compare'),
+                                    video=not args.no_video)
+            _print_compare(summary)
+            print(f'wrote {os.path.join(args.out, "compare", "index.md")} and index.html')
     except KeyboardInterrupt:
         sys.stderr.write('snake-sim: interrupted\n')
         return 130

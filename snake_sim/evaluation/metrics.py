@@ -89,6 +89,36 @@ def steady_window(t, phase, omega, alpha, omega_target, alpha_target, settle_cyc
     return int(marks[0]), int(marks[-1]), marks
 
 
+def cycle_peaks(series, omega_target, alpha_target, physics_rate_hz):
+    """
+    Return (start_s, end_s, peak_deg_s): every whole gait cycle after the ramp, and its peak.
+
+    The cycles are those of steady_window with no settling (from the first cycle boundary
+    after the ramp to the last of the run); the peak is of |head yaw rate| after the 10 Hz
+    low-pass, deg/s, as head_yaw_rate_deg_s.peak. Empty arrays when there is no whole cycle.
+    """
+    t = np.asarray(series['t'], dtype=float)
+    _i0, _i1, marks = steady_window(t, series['phase'], series['omega'], series['alpha'],
+                                    omega_target, alpha_target, settle_cycles=0.0)
+    if len(marks) < 2:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    rate = np.abs(np.degrees(lowpass(series['head_yaw_rate'], physics_rate_hz)))
+    peaks = np.array([rate[a:b + 1].max() for a, b in zip(marks[:-1], marks[1:])])
+    return t[marks[:-1]], t[marks[1:]], peaks
+
+
+def first_cycle_below(peaks, limit):
+    """
+    Return the index of the first cycle from which every cycle's peak is at most limit.
+
+    None if the last cycle is above it (or there are no cycles): a run that dips below and
+    comes back up has not got there.
+    """
+    above = np.flatnonzero(np.asarray(peaks, dtype=float) > limit)
+    start = 0 if above.size == 0 else int(above[-1]) + 1
+    return start if start < len(peaks) else None
+
+
 def peak_rms(x):
     """Return {'peak': max |x|, 'rms': root mean square of x}, or Nones if x is empty."""
     x = np.asarray(x, dtype=float)

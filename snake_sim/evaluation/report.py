@@ -76,23 +76,123 @@ def _pyplot():
     return plt
 
 
-def plot_yaw_rate(results, path):
-    """Plot the head's yaw rate (10 Hz low-pass) against time; results: {label: result}."""
+def plot_yaw_rate(results, path, windows=None):
+    """
+    Plot the head's yaw rate (10 Hz low-pass) against time; results: {label: result}.
+
+    windows: {label: window dict} the metrics were taken over (default: each run's own),
+    drawn as a bar under the curves in the run's colour. The legend sits below the axes, so
+    that it covers no curve.
+    """
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4))
-    for label, r in results.items():
+    fig, ax = plt.subplots(figsize=(9, 4.6))
+    for k, (label, r) in enumerate(results.items()):
         s = r.series
         rate = lowpass(s['head_yaw_rate'], r.sim_params.physics_rate_hz)
-        peak = get_key(r.metrics, 'head_yaw_rate_deg_s.peak')
-        text = f'{label} (peak {peak:.1f} deg/s)' if peak is not None else label
-        ax.plot(s['t'], np.degrees(rate), lw=1.2, label=text)
-    w = next(iter(results.values())).metrics['window']
-    ax.axvspan(w['start_s'], w['end_s'], color='0.9', zorder=0, label='metrics window')
-    ax.set_xlabel('time (s)')
+        w = (windows or {}).get(label, r.metrics['window'])
+        peak = _peak_in(r, w)
+        text = f'{label} (peak {peak:.1f} deg/s' if peak is not None else label
+        if peak is not None:
+            text += f' over {w["start_s"]:.2f}-{w["end_s"]:.2f} s, {w["cycles"]} cycles)'
+        ax.plot(s['t'], np.degrees(rate), lw=1.2, color=f'C{k}', label=text)
+    lo, hi = ax.get_ylim()
+    for k, (label, r) in enumerate(results.items()):
+        w = (windows or {}).get(label, r.metrics['window'])
+        y = lo - (0.04 + 0.05 * k) * (hi - lo)
+        ax.plot([w['start_s'], w['end_s']], [y, y], color=f'C{k}', lw=4, solid_capstyle='butt')
+    ax.set_ylim(lo - (0.06 + 0.05 * len(results)) * (hi - lo), hi)
+    ax.set_xlabel('time (s); bars: the metrics window of each run')
     ax.set_ylabel('head yaw rate (deg/s)')
     ax.set_title('Head yaw rate')
     ax.grid(True, alpha=0.3)
-    ax.legend(loc='upper right', fontsize=8)
+    ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.16), ncol=1, fontsize=8,
+              frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _peak_in(result, window):
+    if window == result.metrics['window']:
+        return get_key(result.metrics, 'head_yaw_rate_deg_s.peak')
+    t = result.series['t']
+    sel = (t >= window['start_s'] - 1e-9) & (t <= window['end_s'] + 1e-9)
+    if not sel.any():
+        return None
+    rate = lowpass(result.series['head_yaw_rate'], result.sim_params.physics_rate_hz)
+    return float(np.degrees(np.abs(rate[sel]).max()))
+
+
+LEARNING_FACTOR = 10.0
+
+
+def learning(results, reference_peak=None):
+    """
+    Return the per-cycle peaks of each run and when the last one got LEARNING_FACTOR lower.
+
+    results: {label: EpisodeResult}, the first the baseline (uncorrected). The reference is
+    reference_peak (deg/s), default the baseline's peak over its metrics window; 'reached' is the first cycle of the last
+    run from which every cycle's peak is at most reference / LEARNING_FACTOR (None if it
+    does not get there), with its end time and the ratio then and in the last cycle.
+    """
+    from snake_sim.evaluation.metrics import cycle_peaks, first_cycle_below
+    labels = list(results)
+    cycles = {}
+    for label, r in results.items():
+        start, end, peaks = cycle_peaks(r.series, r.gait_params.omega, r.gait_params.alpha,
+                                        r.sim_params.physics_rate_hz)
+        cycles[label] = {'start_s': start.tolist(), 'end_s': end.tolist(),
+                         'peak_deg_s': peaks.tolist()}
+    ref = reference_peak if reference_peak is not None else \
+        get_key(results[labels[0]].metrics, 'head_yaw_rate_deg_s.peak')
+    out = {'factor': LEARNING_FACTOR, 'reference_label': labels[0],
+           'reference_peak_deg_s': ref, 'cycles': cycles, 'label': labels[-1],
+           'reached': None, 'last_cycle': None}
+    last = cycles[labels[-1]]
+    if ref is None or not last['peak_deg_s']:
+        return out
+    peaks = last['peak_deg_s']
+    out['last_cycle'] = {'start_s': last['start_s'][-1], 'end_s': last['end_s'][-1],
+                         'peak_deg_s': peaks[-1],
+                         'ratio': ref / peaks[-1] if peaks[-1] > 0 else None}
+    i = first_cycle_below(peaks, ref / LEARNING_FACTOR)
+    if i is not None:
+        out['reached'] = {'cycle': i + 1, 'start_s': last['start_s'][i],
+                          'end_s': last['end_s'][i], 'peak_deg_s': peaks[i],
+                          'ratio': ref / peaks[i] if peaks[i] > 0 else None}
+    return out
+
+
+def plot_learning(info, path):
+    """Plot each run's per-cycle peak head yaw rate against time, and the 10x point."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4.6))
+    for k, (label, c) in enumerate(info['cycles'].items()):
+        if not c['peak_deg_s']:
+            continue
+        mid = [(a + b) / 2.0 for a, b in zip(c['start_s'], c['end_s'])]
+        ax.plot(mid, c['peak_deg_s'], 'o-', color=f'C{k}', lw=1.2, ms=4,
+                label=f'{label}: peak of each gait cycle')
+    ref = info['reference_peak_deg_s']
+    if ref is not None:
+        limit = ref / info['factor']
+        ax.axhline(limit, color='0.4', ls='--', lw=1,
+                   label=f'{info["factor"]:g}x below the {info["reference_label"]} peak '
+                   f'({ref:.1f} / {info["factor"]:g} = {limit:.1f} deg/s)')
+    hit = info['reached']
+    if hit is not None:
+        ax.axvline(hit['start_s'], color='C3', lw=1)
+        ax.plot([(hit['start_s'] + hit['end_s']) / 2.0], [hit['peak_deg_s']], 'o', ms=11,
+                mfc='none', mec='C3', mew=2,
+                label=f'{info["label"]}: {info["factor"]:g}x lower from cycle {hit["cycle"]} '
+                f'on (it starts at t = {hit["start_s"]:.2f} s: the red line)')
+    ax.set_yscale('log')
+    ax.set_xlabel('time (s); each point: one whole gait cycle after the ramp, at its middle')
+    ax.set_ylabel('peak head yaw rate in the cycle (deg/s, log)')
+    ax.set_title('Learning: the peak head yaw rate cycle by cycle')
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.16), ncol=1, fontsize=8,
+              frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -124,25 +224,23 @@ def plot_paths(results, path):
 
 def write_video(frames_list, labels, fps, path):
     """
-    Write frames (one list per panel, side by side) as an mp4 (MPEG-4 Part 2, 'mp4v').
+    Write frames (one list per panel, side by side) as an MP4 (H.264, snake_sim.evaluation.video).
 
-    Returns the path written, or None when OpenCV has no encoder for it.
+    Returns the path written, or None when there is nothing to write or no encoder.
     """
     import cv2
+    from snake_sim.evaluation.video import write_mp4
     n = min(len(f) for f in frames_list)
     if n == 0:
         return None
     h, w = frames_list[0][0].shape[:2]
     H, W = h * VIDEO_SCALE, w * VIDEO_SCALE
-    writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*'mp4v'), float(fps),
-                             (W * len(frames_list), H))
-    if not writer.isOpened():
-        return None
-    try:
+
+    def composed():
         for i in range(n):
             panels = []
             for frames, label in zip(frames_list, labels):
-                img = cv2.resize(cv2.cvtColor(frames[i], cv2.COLOR_RGB2BGR), (W, H),
+                img = cv2.resize(np.ascontiguousarray(frames[i]), (W, H),
                                  interpolation=cv2.INTER_NEAREST)
                 if label:
                     cv2.putText(img, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
@@ -150,10 +248,9 @@ def write_video(frames_list, labels, fps, path):
                     cv2.putText(img, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
                                 (255, 255, 255), 1, cv2.LINE_AA)
                 panels.append(img)
-            writer.write(np.hstack(panels))
-    finally:
-        writer.release()
-    return path
+            yield np.hstack(panels)
+
+    return path if write_mp4(composed(), fps, path) else None
 
 
 def write_run(result, out_dir, run_info=None, label='', bag=True, video=True):
@@ -177,6 +274,8 @@ def write_run(result, out_dir, run_info=None, label='', bag=True, video=True):
         files['rosbag2_mcap'] = 'bag'
     report = report_dict(result, run_info, files)
     write_json(os.path.join(out_dir, 'report.json'), report)
+    from snake_sim.evaluation.report_page import write_run_page
+    write_run_page(out_dir, report, label)
     return report
 
 
@@ -198,19 +297,53 @@ def _ratio(a, b):
     return a / b
 
 
+def same_cycles(results):
+    """
+    Return {label: metrics} of each run over its last N whole steady cycles, N the fewest.
+
+    Runs that start their gait at different times (the feedback mode first stands still to
+    measure its gyro's bias) have windows of different lengths; cutting each to its last N
+    cycles compares like with like. A run that already has N cycles keeps its metrics.
+    Every run's window dict says where its own window lies.
+    """
+    from snake_sim.evaluation.metrics import compute_metrics
+    n = min(r.metrics['window']['cycles'] for r in results.values())
+    out = {}
+    for label, r in results.items():
+        w = r.metrics['window']
+        if w['cycles'] == n:
+            out[label] = r.metrics
+            continue
+        sp = r.sim_params
+        m = compute_metrics(r.series, r.gait_params.omega, r.gait_params.alpha,
+                            sp.body_length_m, sp.physics_rate_hz, r.frames, r.frame_times,
+                            settle_cycles=w['settle_cycles'] + (w['cycles'] - n))
+        for key in ('real_time_factor', 'wall_time_s'):
+            m[key] = r.metrics.get(key)
+        out[label] = m
+    return out
+
+
 def write_compare(results, reports, out_dir, video=True):
     """
     Write the comparison of {label: result}: overlaid plots, side-by-side video, table.
 
     The first label is the baseline (uncorrected); ratios (of the head and camera figures,
     RATIO_KEYS) are baseline / other, so 8.0 means the other run has an eighth of the
-    baseline's figure. Returns the summary dict.
+    baseline's figure. Every column is measured over the same number of whole steady
+    cycles, the last of its run (same_cycles); the table says each column's window. Also
+    plots the learning (per-cycle peaks, learning()). Returns the summary dict.
     """
     os.makedirs(out_dir, exist_ok=True)
     labels = list(results)
-    plot_yaw_rate(results, os.path.join(out_dir, 'head_yaw_rate.png'))
+    metrics = same_cycles(results)
+    windows = {k: metrics[k]['window'] for k in labels}
+    plot_yaw_rate(results, os.path.join(out_dir, 'head_yaw_rate.png'), windows)
     plot_paths(results, os.path.join(out_dir, 'paths.png'))
-    files = {'head_yaw_rate_plot': 'head_yaw_rate.png', 'paths_plot': 'paths.png'}
+    learned = learning(results, get_key(metrics[labels[0]], 'head_yaw_rate_deg_s.peak'))
+    plot_learning(learned, os.path.join(out_dir, 'learning.png'))
+    files = {'head_yaw_rate_plot': 'head_yaw_rate.png', 'learning_plot': 'learning.png',
+             'paths_plot': 'paths.png'}
     first = results[labels[0]]
     if video and all(r.frames for r in results.values()):
         written = write_video([results[k].frames for k in labels], labels,
@@ -220,16 +353,19 @@ def write_compare(results, reports, out_dir, video=True):
             files['camera_side_by_side_video'] = 'camera_side_by_side.mp4'
     table = {}
     for key in KEYS:
-        row = {k: get_key(reports[k], key) for k in labels}
+        row = {k: get_key(metrics[k], key) for k in labels}
         row['ratio'] = (_ratio(row[labels[0]], row[labels[-1]])
                         if key.split('.')[0] in RATIO_KEYS else None)
         table[key] = row
     summary = {'schema': SCHEMA + '/compare', 'runs': labels,
                'reports': {k: f'../{k}/report.json' for k in labels},
-               'table': table, 'files': files}
+               'windows': windows, 'table': table, 'learning': learned, 'files': files}
+    summary = _clean(summary)
     write_json(os.path.join(out_dir, 'report.json'), summary)
-    _write_index(out_dir, labels, table, files, reports)
-    return _clean(summary)
+    _write_index(out_dir, labels, table, files, reports, windows, learned)
+    from snake_sim.evaluation.report_page import write_compare_page
+    write_compare_page(out_dir, summary, reports)
+    return summary
 
 
 def _fmt(x):
@@ -247,28 +383,58 @@ def _run_label(k, reports):
     return f'`{k}` (head_correction = {mode})'
 
 
-def _write_index(out_dir, labels, table, files, reports):
+def window_text(w):
+    """Return a window dict as text: '5.46-15.06 s, 6 cycles'."""
+    return f'{w["start_s"]:.2f}-{w["end_s"]:.2f} s, {w["cycles"]} cycles'
+
+
+def learning_text(info):
+    """Return the learning summary as one sentence (None without a reference)."""
+    ref, last, hit = info['reference_peak_deg_s'], info['last_cycle'], info['reached']
+    if ref is None or last is None:
+        return None
+    f = info['factor']
+    if hit is None:
+        head = f'{info["label"]} does not stay {f:g}x below the {info["reference_label"]} ' \
+            f'peak ({ref:.1f} deg/s) in this run'
+    else:
+        head = f'{info["label"]} is {f:g}x below the {info["reference_label"]} peak ' \
+            f'({ref:.1f} deg/s) from gait cycle {hit["cycle"]} after the ramp on (from t = ' \
+            f'{hit["start_s"]:.2f} s)'
+    ratio = f'{last["ratio"]:.1f}x' if last['ratio'] else 'n/a'
+    return (f'{head}; its last cycle ({last["start_s"]:.2f}-{last["end_s"]:.2f} s) peaks at '
+            f'{last["peak_deg_s"]:.2f} deg/s, {ratio} lower')
+
+
+def _write_index(out_dir, labels, table, files, reports, windows, learned):
     gait = reports[labels[-1]]['params']['gait']
     run = reports[labels[-1]]['params']['run']
     alpha_deg = math.degrees(gait['alpha'])
     gamma_deg = math.degrees(gait['gamma'])
-    win = reports[labels[0]]['window']
+    n_cycles = windows[labels[0]]['cycles']
     lines = ['# Head correction: side by side', '',
              f'Gait: {gait["gait"]}, omega = {gait["omega"]:.4g} rad/s, alpha = '
              f'{alpha_deg:.4g} deg, kn = {gait["kn"]:g}, gamma = {gamma_deg:.3g} deg, '
              f'n = {gait["n_segments"]}; {run["duration_s"]:g} s of simulated time per run.',
              'Runs: ' + ', '.join(_run_label(k, reports) for k in labels) + '.',
              '',
-             f'Metrics over whole steady gait cycles after the ramp ({win["cycles"]} cycles, '
-             f'{win["start_s"]:.2f} s to {win["end_s"]:.2f} s); ratio = {labels[0]} / '
-             f'{labels[-1]}.', '',
+             f'Each column is measured over the last {n_cycles} whole steady gait cycles of '
+             'its run (' + '; '.join(f'{k}: {window_text(windows[k])}' for k in labels)
+             + '): each run ramps in from rest on its own clock (the feedback mode first '
+             f'stands still to measure its gyro bias). Ratio = {labels[0]} / {labels[-1]}.',
+             '',
              '| metric | ' + ' | '.join(labels) + ' | ratio |',
-             '|---|' + '---|' * (len(labels) + 1)]
+             '|---|' + '---|' * (len(labels) + 1),
+             '| window | ' + ' | '.join(window_text(windows[k]) for k in labels) + ' | |']
     for key, row in table.items():
         lines.append(f'| `{key}` | ' + ' | '.join(_fmt(row[k]) for k in labels)
                      + f" | {_fmt(row['ratio'])} |")
-    lines += ['', '## Plots', '', '![head yaw rate](head_yaw_rate.png)', '',
-              '![top view](paths.png)', '']
+    lines += ['', '## Plots', '']
+    text = learning_text(learned)
+    if text:
+        lines += [f'Learning: {text}.', '']
+    lines += ['![learning: per-cycle peak head yaw rate](learning.png)', '',
+              '![head yaw rate](head_yaw_rate.png)', '', '![top view](paths.png)', '']
     if 'camera_side_by_side_video' in files:
         lines += ['## Head camera', '',
                   f'[camera_side_by_side.mp4](camera_side_by_side.mp4): {labels[0]} left, '
@@ -278,7 +444,8 @@ def _write_index(out_dir, labels, table, files, reports):
         f = reports[k]['files']
         extra = ', '.join(f'[{v}](../{k}/{v})' for v in f.values())
         lines.append(f'- `{k}`: [report.json](../{k}/report.json), {extra}')
-    lines += ['', 'Replay a run in ROS tools: `ros2 bag play --clock results/<run>/bag` '
+    lines += ['', 'The same as a web page, with the videos inline: [index.html](index.html). '
+              'Replay a run in ROS tools: `ros2 bag play --clock results/<run>/bag` '
               '(topics under /snake, TF on /tf).', '']
     with open(os.path.join(out_dir, 'index.md'), 'w') as f:
         f.write('\n'.join(lines))
