@@ -62,7 +62,9 @@ if [ "$kind" = test ]; then
   # ament_copyright and ament_xmllint are not on PyPI: take Debian's packages, and expose
   # only those modules to the venv (not the rest of the system's dist-packages).
   need=()
-  for p in python3-ament-copyright python3-ament-xmllint python3-ament-lint libxml2-utils; do
+  # chromium: the report pages are opened in it headless (test/browser.py).
+  for p in python3-ament-copyright python3-ament-xmllint python3-ament-lint libxml2-utils \
+      chromium; do
     dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
   done
   if [ ${#need[@]} -gt 0 ]; then
