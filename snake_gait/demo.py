@@ -35,6 +35,13 @@ from snake_gait.params import GaitParams, OMEGA_MAX_RAD_S
 
 MODES = (('off', {}), ('fixed', {'correction_gain': 1.0, 'correction_phase': 8.28}),
          ('kinematic', {}))
+
+
+def mode_label(mode, extra):
+    """Return a legend entry for a correction mode: 'fixed (g = 1, h = 8.28)'."""
+    if not extra:
+        return 'off (no correction)' if mode == 'off' else mode
+    return f"{mode} (g = {extra['correction_gain']:g}, h = {extra['correction_phase']:g})"
 MAX_DURATION_S = 600.0   # 120,000 steps of 5 ms per mode: a plot, not a data set
 
 
@@ -80,22 +87,23 @@ def _main(argv):
 
     make_dirs(args.out)
     a = math.radians(args.winding_deg)
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
     summary = {}
     for mode, extra in MODES:
         t, pos, head = simulate(mode, extra, args.omega, a, args.duration, 0.005)
         steady = t > args.duration / 2
         summary[mode] = {'head_angle_peak_deg': float(np.degrees(np.abs(head[steady]).max())),
                          'joint_1_peak_deg': float(np.degrees(np.abs(pos[steady, 0]).max()))}
-        axes[1].plot(t, np.degrees(head), label=f'{mode} {extra or ""}'.strip())
+        axes[1].plot(t, np.degrees(head), label=mode_label(mode, extra))
         if mode == 'kinematic':
             for k in range(pos.shape[1] // 2):
                 axes[0].plot(t, np.degrees(pos[:, k]), lw=1, label=f'joint {k + 1}')
     axes[0].set_ylabel('yaw target, deg (kinematic correction)')
-    axes[0].legend(ncol=4, fontsize=7)
+    # The legends sit right of the axes, on no curve.
+    axes[0].legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     axes[1].set_ylabel('ideal head yaw, deg')
     axes[1].set_xlabel('time, s')
-    axes[1].legend()
+    axes[1].legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     fig.suptitle(f'serpenoid gait, a = {args.winding_deg:g} deg, omega = {args.omega:.3f} rad/s')
     fig.tight_layout()
     png = os.path.join(args.out, 'gait_demo.png')

@@ -158,28 +158,45 @@ def _segments_top(series, i):
 
 
 def plot_top_views(measurements, path):
-    """Plot each gait's centre-of-mass path and body outlines (every 1 s), side by side."""
+    """
+    Plot each gait's centre-of-mass path and body outlines (every 1 s), side by side.
+
+    Every panel has the same scale (the same metres per inch on both axes, the span of the
+    widest panel), so the gaits' distances compare at a glance; axes in m.
+    """
     from snake_sim.evaluation.report import _pyplot
     plt = _pyplot()
     n = len(measurements)
-    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.6), squeeze=False)
-    for ax, m in zip(axes[0], measurements):
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.9), squeeze=False)
+    boxes = []
+    for m in measurements:
+        s = m.result.series
+        xy = np.concatenate([s['seg_xyz'][:, :, :2].reshape(-1, 2), s['com_xy']])
+        boxes.append((xy.min(axis=0), xy.max(axis=0)))
+    half = 0.55 * max(float((hi - lo).max()) for lo, hi in boxes)   # 10 % margin
+    for k, (ax, m, (lo, hi)) in enumerate(zip(axes[0], measurements, boxes)):
         s = m.result.series
         t = s['t']
-        for k, i in enumerate(np.searchsorted(t, np.arange(0.0, t[-1] + 1e-9, 1.0))):
+        for j, i in enumerate(np.searchsorted(t, np.arange(0.0, t[-1] + 1e-9, 1.0))):
             i = min(i, len(t) - 1)
             xy = _segments_top(s, i)
-            shade = 0.8 - 0.7 * k / max(1.0, t[-1])
+            shade = 0.8 - 0.7 * j / max(1.0, t[-1])
             ax.plot(xy[:, 0], xy[:, 1], '-', color=str(shade), lw=1.5)
             ax.plot(xy[0, 0], xy[0, 1], 'o', color='C3', ms=2.5)
         ax.plot(s['com_xy'][:, 0], s['com_xy'][:, 1], color='C0', lw=1.0)
-        ax.set_aspect('equal', adjustable='datalim')
+        cx, cy = (lo + hi) / 2.0
+        ax.set_xlim(cx - half, cx + half)
+        ax.set_ylim(cy - half, cy + half)
+        ax.set_aspect('equal', adjustable='box')
+        ax.set_xlabel('x (m)', fontsize=8)
+        if k == 0:
+            ax.set_ylabel('y (m)', fontsize=8)
         ax.set_title(f'{m.gait} ({m.ground})\n{m.speed_m_s:.3f} m/s, '
                      f'{m.body_lengths_per_cycle:.2f} BL/cycle', fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
-    fig.suptitle('Top view: body every 1 s (light to dark), head red, centre of mass blue',
-                 fontsize=9)
+    fig.suptitle('Top view, every panel to the same scale: body every 1 s (light to dark), '
+                 'head red, centre of mass blue', fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
