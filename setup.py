@@ -14,9 +14,11 @@
 
 from glob import glob
 import os
+import subprocess
 
 from setuptools import find_packages
 from setuptools import setup
+from setuptools.command.sdist import sdist
 
 package_name = 'snake_robot'
 
@@ -31,8 +33,24 @@ def data_files_under(folder):
     return out
 
 
+class SdistWithRevision(sdist):
+    """An sdist that records the git revision it was made from, in snake_gait/REVISION."""
+
+    def make_release_tree(self, base_dir, files):
+        super().make_release_tree(base_dir, files)
+        try:
+            rev = subprocess.run(['git', 'rev-parse', 'HEAD'], capture_output=True, text=True,
+                                 timeout=10, check=True).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return
+        with open(os.path.join(base_dir, 'snake_gait', 'REVISION'), 'w') as f:
+            f.write(rev + '\n')
+
+
 setup(
     name=package_name,
+    cmdclass={'sdist': SdistWithRevision},
+    package_data={'snake_gait': ['REVISION']},
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench']),
     data_files=[

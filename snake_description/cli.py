@@ -19,12 +19,11 @@ snake-urdf: print (or write) the snake's URDF, the one sim_node and RViz use.
     snake-urdf --n-segments 12 --out urdf/snake.urdf
 """
 
-import argparse
 import math
 import sys
 
 from snake_description.urdf import build_urdf
-from snake_gait.cli_support import in_degrees, run_main
+from snake_gait.cli_support import ArgumentParser, in_degrees, run_main
 
 
 def main(argv=None):
@@ -33,8 +32,8 @@ def main(argv=None):
 
 
 def _main(argv):
-    ap = argparse.ArgumentParser(prog='snake-urdf',
-                                 description="Print the snake robot's URDF (generated).")
+    ap = ArgumentParser(prog='snake-urdf',
+                        description="Print the snake robot's URDF (generated).")
     ap.add_argument('--n-segments', type=int, default=9, help='segments (default 9)')
     ap.add_argument('--spacing', type=float, default=0.11, help='joint spacing, m')
     ap.add_argument('--segment-mass', type=float, default=0.2, help='kg per segment')

@@ -16,7 +16,7 @@
 snake-servo: calibrate and try servos without ROS.
 
   snake-servo list-ports
-  snake-servo [options] centre                 every joint to neutral
+  snake-servo [options] centre [options]       every joint to neutral
   snake-servo [options] move JOINT DEGREES     one joint to an angle (others untouched)
   snake-servo [options] sweep JOINT [--amplitude-deg A] [--period-s T] [--cycles N]
   snake-servo [options] pulse CHANNEL US       a raw pulse width on one channel
@@ -37,44 +37,63 @@ from snake_driver.calibration import check_fits_protocol, default_calibration_pa
 from snake_driver.calibration import load_calibration
 from snake_driver.link import LinkConfig, ServoLink
 from snake_driver.protocols import make_protocol, PROTOCOLS
-from snake_gait.cli_support import finite, number, positive, run_main
+from snake_gait.cli_support import ArgumentParser, finite, number, positive, run_main
 from snake_gait.joints import DEFAULT_N_SEGMENTS, joint_names
 
 
-def _parser():
-    ap = argparse.ArgumentParser(prog='snake-servo', description=__doc__.split('\n\n')[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter,
-                                 epilog='See docs/driver.md, "Calibrating your robot".')
-    ap.add_argument('--port', default='/dev/ttyUSB0', help='serial device (default %(default)s)')
-    ap.add_argument('--baud', type=number(300, 10_000_000, 'bit/s', kind=int), default=115200,
-                    help='bit/s (default %(default)s)')
-    ap.add_argument('--protocol', default='ssc32', choices=PROTOCOLS,
-                    help='controller protocol (default %(default)s)')
-    ap.add_argument('--calibration', default='',
+def _link_options(ap, defaults=True):
+    """
+    Add the link options to ap; with defaults=False they are left unset unless given.
+
+    The subcommands take them too (`snake-servo centre --port X`): there no default may
+    override what was given before the subcommand.
+    """
+    def d(value):
+        return value if defaults else argparse.SUPPRESS
+    ap.add_argument('--port', default=d('/dev/ttyUSB0'),
+                    help='serial device (default /dev/ttyUSB0)')
+    ap.add_argument('--baud', type=number(300, 10_000_000, 'bit/s', kind=int),
+                    default=d(115200), help='bit/s (default 115200)')
+    ap.add_argument('--protocol', default=d('ssc32'), choices=PROTOCOLS,
+                    help='controller protocol (default ssc32)')
+    ap.add_argument('--calibration', default=d(''),
                     help='calibration YAML (default: the packaged seed_robot.yaml)')
-    ap.add_argument('--n-segments', type=number(2, 64, kind=int), default=DEFAULT_N_SEGMENTS,
-                    help='snake segments (default %(default)s)')
-    ap.add_argument('--speed-deg-s', type=positive(float, 3600.0, 'deg/s'), default=60.0,
-                    help='joint speed for moves, deg/s (default %(default)s)')
-    ap.add_argument('--timeout-s', type=positive(float, 3600.0, 's'), default=5.0,
-                    help='longest wait for the link and for a move, s (default %(default)s)')
+    ap.add_argument('--n-segments', type=number(2, 64, kind=int),
+                    default=d(DEFAULT_N_SEGMENTS),
+                    help=f'snake segments (default {DEFAULT_N_SEGMENTS})')
+    ap.add_argument('--speed-deg-s', type=positive(float, 3600.0, 'deg/s'), default=d(60.0),
+                    help='joint speed for moves, deg/s (default 60)')
+    ap.add_argument('--timeout-s', type=positive(float, 3600.0, 's'), default=d(5.0),
+                    help='longest wait for the link and for a move, s (default 5)')
+
+
+def _parser():
+    ap = ArgumentParser(prog='snake-servo', description=__doc__.split('\n\n')[0],
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog='See docs/driver.md, "Calibrating your robot". The options '
+                        'may come before or after the subcommand.')
+    _link_options(ap)
+    after = ArgumentParser(add_help=False)
+    _link_options(after.add_argument_group('link options (also before the subcommand)'),
+                  defaults=False)
     sub = ap.add_subparsers(dest='command', required=True)
     sub.add_parser('list-ports', help='list serial ports')
-    sub.add_parser('centre', aliases=['center'], help='every joint to neutral')
-    mv = sub.add_parser('move', help='one joint to an angle')
+    sub.add_parser('centre', aliases=['center'], help='every joint to neutral', parents=[after])
+    mv = sub.add_parser('move', help='one joint to an angle', parents=[after])
     mv.add_argument('joint', help='joint name, e.g. joint_1_yaw')
     mv.add_argument('degrees', type=finite, help='joint angle, deg')
-    sw = sub.add_parser('sweep', help='sweep one joint back and forth')
+    sw = sub.add_parser('sweep', help='sweep one joint back and forth', parents=[after])
     sw.add_argument('joint')
     sw.add_argument('--amplitude-deg', type=number(0.0, 180.0, 'deg', low_open=True),
                     default=30.0, help='clamped to the calibrated range of the joint (default 30)')
     sw.add_argument('--period-s', type=positive(float, 3600.0, 's'), default=4.0)
     sw.add_argument('--cycles', type=positive(float, 1000.0), default=2.0)
-    pu = sub.add_parser('pulse', help='a raw pulse width on one channel (find neutral/limits)')
+    pu = sub.add_parser('pulse', help='a raw pulse width on one channel (find neutral/limits)',
+                        parents=[after])
     pu.add_argument('channel', type=int)
     pu.add_argument('pulse_us', type=finite,
                     help='us; clamped to the calibrated min_us .. max_us of the channel')
-    rl = sub.add_parser('release', help='stop the pulses on channels')
+    rl = sub.add_parser('release', help='stop the pulses on channels', parents=[after])
     rl.add_argument('channels', type=int, nargs='+')
     return ap
 

@@ -16,9 +16,10 @@
 """
 What every command-line tool shares: argument types, errors in the user's units, exit codes.
 
-Exit status: 0 done, 2 a bad argument (argparse's one-line `prog: error: ...`), 1 a failure
-at run time (a file that cannot be written, a controller that does not answer), 130 on
-Ctrl-C. No traceback reaches the user: run_main turns OSError and ValueError into one line.
+Exit status: 0 done, 2 a bad argument (`prog: error: ...` and one `try 'prog --help'` line,
+ArgumentParser), 1 a failure at run time (a file that cannot be written, a controller that
+does not answer), 130 on Ctrl-C. No traceback reaches the user: run_main turns OSError and
+ValueError into one line.
 """
 
 import argparse
@@ -27,6 +28,22 @@ import os
 import sys
 
 from snake_gait.validation import OutOfRange, range_text
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """
+    argparse's parser whose usage errors are two lines, not the whole usage block.
+
+        snake-sim: error: argument --omega: 'x' is not a number
+        try 'snake-sim --help' for the options
+
+    and exit status 2. Its subcommands' parsers are of this class too.
+    """
+
+    def error(self, message):
+        """Print `prog: error: message` and where the options are; exit with status 2."""
+        self.exit(2, f'{self.prog}: error: {message}\n'
+                  f"try '{self.prog} --help' for the options\n")
 
 
 def _finite_number(text, kind):
@@ -94,6 +111,7 @@ RENAMED_FLAGS = {
                      '--extrapolation': '--extrapolation-s',
                      '--start-offset': '--start-offset-s', '--tail': '--tail-s'},
     'snake-gait-demo': {'--duration': '--duration-s'},
+    'snake-seek-pick': {'--height': '--height-m', '--width': '--width-m'},
 }
 
 

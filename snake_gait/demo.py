@@ -20,7 +20,6 @@ follows its own path (the kinematic oracle in snake_gait.generator). Writes gait
 and gait_demo.json into --out.
 """
 
-import argparse
 import json
 import math
 import os
@@ -28,7 +27,8 @@ import sys
 
 import numpy as np
 
-from snake_gait.cli_support import make_dirs, number, parse_args, positive, RENAMED_FLAGS
+from snake_gait.cli_support import ArgumentParser, make_dirs, number, parse_args, positive
+from snake_gait.cli_support import RENAMED_FLAGS
 from snake_gait.cli_support import run_main
 from snake_gait.generator import GaitGenerator, ideal_head_angle
 from snake_gait.params import GaitParams, OMEGA_MAX_RAD_S
@@ -42,6 +42,8 @@ def mode_label(mode, extra):
     if not extra:
         return 'off (no correction)' if mode == 'off' else mode
     return f"{mode} (g = {extra['correction_gain']:g}, h = {extra['correction_phase']:g})"
+
+
 MAX_DURATION_S = 600.0   # 120,000 steps of 5 ms per mode: a plot, not a data set
 
 
@@ -66,7 +68,7 @@ def main(argv=None):
 
 
 def _main(argv):
-    parser = argparse.ArgumentParser(prog='snake-gait-demo', description=__doc__.split('\n')[1])
+    parser = ArgumentParser(prog='snake-gait-demo', description=__doc__.split('\n')[1])
     parser.add_argument('--omega', type=number(-OMEGA_MAX_RAD_S, OMEGA_MAX_RAD_S, 'rad/s'),
                         default=1.25 * math.pi, help='rad/s')
     parser.add_argument('--winding-deg', type=number(0.0, 90.0, 'deg', low_open=True,

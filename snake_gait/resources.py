@@ -58,3 +58,35 @@ def resolve(path_or_name: str | None, default_name: str) -> str:
     if path_or_name:
         return os.path.expanduser(path_or_name)
     return config_path(default_name)
+
+
+REVISION_FILE = 'REVISION'   # snake_gait/REVISION: written into an sdist by setup.py
+
+
+def source_revision() -> str | None:
+    """
+    Return the git revision of this code: 'abc123...' (plus ' (with uncommitted changes)').
+
+    From git where the code runs from a clone of this package (its top level holds
+    package.xml); else from snake_gait/REVISION, which setup.py writes into an sdist; else
+    None (e.g. an installed wheel built without it).
+    """
+    import subprocess
+    root = pathlib.Path(__file__).resolve().parents[1]
+    if (root / 'package.xml').is_file():
+        try:
+            def git(*args: str) -> str:
+                return subprocess.run(['git', *args], cwd=root, capture_output=True,
+                                      text=True, timeout=10, check=True).stdout.strip()
+            if pathlib.Path(git('rev-parse', '--show-toplevel')).resolve() == root:
+                rev = git('rev-parse', 'HEAD')
+                if git('status', '--porcelain', '--untracked-files=no'):
+                    rev += ' (with uncommitted changes)'
+                return rev
+        except (OSError, subprocess.SubprocessError):
+            pass
+    try:
+        text = (pathlib.Path(__file__).resolve().parent / REVISION_FILE).read_text().strip()
+    except OSError:
+        return None
+    return text or None

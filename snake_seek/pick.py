@@ -30,7 +30,7 @@ import sys
 
 import numpy as np
 
-from snake_gait.cli_support import run_main
+from snake_gait.cli_support import ArgumentParser, parse_args, RENAMED_FLAGS, run_main
 from snake_seek.detector import ColorDetector, ColorParams, HUE_MAX
 
 
@@ -77,16 +77,16 @@ def _roi(text):
 
 def build_parser():
     """Return the argument parser of snake-seek-pick."""
-    ap = argparse.ArgumentParser(prog='snake-seek-pick', description='Pick the HSV range '
-                                 'of a colour target from a saved image (PNG, JPEG).')
+    ap = ArgumentParser(prog='snake-seek-pick', description='Pick the HSV range '
+                        'of a colour target from a saved image (PNG, JPEG).')
     ap.add_argument('image', help='the image file')
     ap.add_argument('--roi', type=_roi, required=True,
                     help="the target's region: x,y,w,h in px")
     ap.add_argument('--percentile', type=float, default=2.0,
                     help="share of the region's pixels left out at each end, %% (default 2)")
-    ap.add_argument('--height', type=float, default=0.115,
+    ap.add_argument('--height-m', dest='height', type=float, default=0.115,
                     help="the target's real height, m (default 0.115, a drink can)")
-    ap.add_argument('--width', type=float, default=0.066,
+    ap.add_argument('--width-m', dest='width', type=float, default=0.066,
                     help="the target's real width, m (default 0.066)")
     ap.add_argument('--out', default=None, help='write the YAML here (default: print it)')
     return ap
@@ -101,7 +101,7 @@ def _main(argv):
     import cv2
     import yaml
     ap = build_parser()
-    args = ap.parse_args(argv)
+    args = parse_args(ap, argv, RENAMED_FLAGS['snake-seek-pick'])
     if not 0.0 <= args.percentile < 50.0:
         ap.error(f'--percentile {args.percentile:g}: it must be in [0, 50)')
     bgr = cv2.imread(args.image, cv2.IMREAD_COLOR)

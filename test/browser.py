@@ -16,7 +16,7 @@
 Open a page in headless Chromium as a person would, through the DevTools protocol.
 
     with Browser(tmp_path) as b:
-        page = b.open('file:///.../index.html')
+        page = b.open_page('file:///.../index.html')
         page.evaluate('document.title'); page.errors; page.screenshot(path)
 
 Debian's `chromium` (tools/bootstrap.sh test installs it); chromium_path() is None where it
@@ -161,7 +161,7 @@ class Browser:
     def __exit__(self, *exc):
         self.close()
 
-    def open(self, url, timeout_s=60.0):
+    def open_page(self, url, timeout_s=60.0):
         """Open url in a new tab and return its Page once it has loaded."""
         import urllib.request
         import websocket

@@ -13,8 +13,10 @@
 # limitations under the License.
 
 """
-What the demo shows a person: the comparison measured over like windows, the learning,
-H.264 videos, and index.html pages that a browser (headless Chromium) shows and plays.
+What the demo shows a person: like windows, the learning, videos and pages a browser plays.
+
+The comparison is measured over like windows, the learning is plotted, the videos are
+H.264, and the index.html pages open, show and play in headless Chromium.
 """
 
 import html.parser
@@ -33,7 +35,7 @@ pytestmark = pytest.mark.sim
 
 @pytest.fixture(scope='module')
 def demo(tmp_path_factory):
-    """The demo's own path (feedback, pipeline, realistic IMU), short, with small cameras."""
+    """Run the demo's own path (feedback, pipeline, realistic IMU), short, small cameras."""
     out = tmp_path_factory.mktemp('demo') / 'results'
     rc = cli.main(['--compare', '--correction', 'feedback', '--pipeline', '--profile',
                    'realistic', '--duration-s', '9', '--camera-size-px', '64x48',
@@ -175,10 +177,10 @@ def test_every_page_is_self_contained(demo, page):
 def test_the_compare_page_plays_in_chromium(demo, tmp_path):
     browser = pytest.importorskip('browser')
     if browser.chromium_path() is None:
-        pytest.skip('no chromium on PATH (tools/bootstrap.sh test installs Debian\'s chromium '
-                    'where it runs as root)')
+        pytest.skip('no chromium on PATH (tools/bootstrap.sh test installs the Debian package '
+                    'chromium where it runs as root)')
     with browser.Browser(str(tmp_path)) as b:
-        page = b.open((demo / 'compare' / 'index.html').as_uri())
+        page = b.open_page((demo / 'compare' / 'index.html').as_uri())
         state = page.wait_for('(() => { const v = document.querySelector("video"); '
                               'return v.readyState >= 2 ? [v.readyState, v.duration, '
                               'v.videoWidth, v.videoHeight] : null; })()')

@@ -56,7 +56,10 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip
 "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$reqs"
-"$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+# setuptools' editable install warns, on every install, that folders named like the package
+# could shadow it (InformationOnly): nothing a user can act on here, so it is not shown.
+PYTHONWARNINGS='ignore:::setuptools.command.editable_wheel' \
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
 
 if [ "$kind" = test ]; then
   # ament_copyright and ament_xmllint are not on PyPI: take Debian's packages, and expose

@@ -254,7 +254,7 @@ class KeyboardControl:
         self._next_poll_s = 0.0
 
     def _start(self, sim, generator):
-        import pybullet
+        from snake_sim.physics.bullet import pybullet
         # The window's own shortcuts (c: contact points, g: the GUI panels, w: wireframe ...)
         # would fire on our keys as well. Harmless in DIRECT mode.
         sim.client.configureDebugVisualizer(pybullet.COV_ENABLE_KEYBOARD_SHORTCUTS, 0)

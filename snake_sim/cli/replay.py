@@ -29,7 +29,7 @@ import os
 import sys
 import time
 
-from snake_gait.cli_support import parse_args, RENAMED_FLAGS, run_main
+from snake_gait.cli_support import ArgumentParser, parse_args, RENAMED_FLAGS, run_main
 from snake_sim.cli import sim as cli
 
 EPILOG = """\
@@ -50,7 +50,7 @@ def build_parser():
     """Return the argument parser of snake-replay."""
     from snake_sim.replay.runner import DEFAULT_COMMAND_TIMEOUT_S, DEFAULT_EXTRAPOLATION_S
     from snake_sim.replay.runner import DEFAULT_TAIL_S, JOY_CONFIGS, KINDS
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog='snake-replay', description='Replay a rosbag2 (MCAP or sqlite3) of joy, '
         'gait/command or joint_commands into the simulated snake, without ROS, and measure '
         'it as snake-sim does.', epilog=EPILOG,

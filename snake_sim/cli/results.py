@@ -30,7 +30,6 @@ Three paths, each named on the page:
 Figures come from the simulator's ground truth, never from the IMU topic.
 """
 
-import argparse
 import concurrent.futures
 import dataclasses
 import json
@@ -43,7 +42,8 @@ import time
 import numpy as np
 
 from snake_gait.adaptive import load_table
-from snake_gait.cli_support import make_dirs, number, run_main
+from snake_gait.cli_support import ArgumentParser, make_dirs, number, run_main
+from snake_gait.resources import source_revision
 from snake_sim.evaluation.episode import settle_time
 from snake_sim.tuning.tune import thesis_gait
 
@@ -236,7 +236,7 @@ def _log(text):
 
 
 def _main(argv):
-    ap = argparse.ArgumentParser(prog='snake-results', description=__doc__.split('\n')[1])
+    ap = ArgumentParser(prog='snake-results', description=__doc__.split('\n')[1])
     ap.add_argument('--out', default='docs', help='folder for results.md and results/ plots')
     ap.add_argument('--cycles', type=number(1.0, 50.0), default=6.0,
                     help='steady cycles per in-process run (1 .. 50)')
@@ -255,7 +255,9 @@ def _main(argv):
     make_dirs(plots)
     table = load_table('')
     t0 = time.perf_counter()
-    data = {'table': {k: table.meta.get(k) for k in ('date', 'git_revision', 'total_runs')}}
+    data = {'table': {k: table.meta.get(k) for k in ('date', 'total_runs')},
+            'revision': source_revision()}
+    data['table']['git_revision'] = table_revision(table.meta)
 
     if not args.no_nodes:
         cases, real_time = node_cases(args.quick)
@@ -484,6 +486,21 @@ def markdown_nodes(data):
     return lines
 
 
+def table_revision(meta):
+    """
+    Return the revision a table's (g, h) were tuned at: its own, or its 'gh' provenance's.
+
+    snake-tune records the revision per step (provenance: gh, third, turn, evaluate); None
+    when the table records none.
+    """
+    prov = meta.get('provenance') or {}
+    for key in ('gh', *prov):
+        rev = (prov.get(key) or {}).get('git_revision') if isinstance(prov, dict) else None
+        if rev:
+            return rev
+    return meta.get('git_revision')
+
+
 def write_markdown(path, table, data):
     """Write docs/results.md from the data snake-results measured."""
     meta = data['table']
@@ -495,7 +512,8 @@ def write_markdown(path, table, data):
         'gait cycles; "peak" is after a 10 Hz zero-phase low-pass, "unfiltered" is the raw '
         'peak, RMS is of the filtered rate. The tuned and feedback modes use the packaged '
         f'table (config/head_correction_table.yaml, {meta.get("total_runs", "?")} runs, '
-        f'tuned {meta.get("date", "?")} at revision {meta.get("git_revision", "?")}).',
+        f'tuned {meta.get("date", "?")} at revision {meta.get("git_revision") or "?"}). '
+        f'This page: revision {data.get("revision") or "unknown (not run from a git clone)"}.',
         '',
     ]
     lines += markdown_nodes(data)

@@ -28,7 +28,8 @@ import os
 import sys
 import time
 
-from snake_gait.cli_support import finite, in_degrees, make_dirs, parse_args, positive
+from snake_gait.cli_support import ArgumentParser, finite, in_degrees, make_dirs, parse_args
+from snake_gait.cli_support import positive
 from snake_gait.cli_support import RENAMED_FLAGS, run_main
 
 EPILOG = """\
@@ -135,7 +136,7 @@ def add_simulation_arguments(ap, duration_default=20.0,
 
 def build_parser():
     """Return the argument parser of snake-sim."""
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog='snake-sim', description='Simulate the snake robot (PyBullet) running its gait, '
         'and measure the head motion, speed and camera swing.',
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -300,6 +301,9 @@ def _main(argv):
     parser = build_parser()
     args = parse_args(parser, argv, RENAMED_FLAGS['snake-sim'])
     if args.task == 'seek':
+        if args.no_camera:
+            parser.error('--task seek finds the can with the head camera: it cannot run with '
+                         '--no-camera')
         from snake_sim.evaluation.seek_task import run_from_args
         make_dirs(args.out)
         return run_from_args(args, parser, argv)

@@ -46,7 +46,8 @@ import numpy as np
 
 from snake_gait import serpenoid
 from snake_gait.adaptive import CorrectionTable, TABLE_NAME
-from snake_gait.cli_support import finite, in_degrees, make_dirs, number, run_main
+from snake_gait.cli_support import ArgumentParser, finite, in_degrees, make_dirs, number
+from snake_gait.cli_support import run_main
 from snake_gait.params import GaitParams
 from snake_sim.tuning import tune
 import yaml
@@ -88,9 +89,9 @@ _DEGREE_OPTIONS = {'alpha': 'alpha (from --alpha-deg, --winding-deg or --alphas-
 
 
 def build_parser():
-    ap = argparse.ArgumentParser(prog='snake-tune', description=__doc__.split('\n')[1],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter,
-                                 epilog='\n'.join(__doc__.split('\n')[2:]))
+    ap = ArgumentParser(prog='snake-tune', description=__doc__.split('\n')[1],
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog='\n'.join(__doc__.split('\n')[2:]))
     shape = ap.add_mutually_exclusive_group()
     shape.add_argument('--winding-deg', type=finite, help='winding angle a, deg (default 60)')
     shape.add_argument('--alpha-deg', type=finite, help='joint amplitude alpha, deg')
@@ -334,6 +335,33 @@ def run_grid(args, terms, data=None, argv=None):
     return table
 
 
+def write_gait_result(path, gait, res, argv):
+    """
+    Write one gait's tuned (g, h) to path: a gait_node parameters file, with how it was found.
+
+    gait_node loads it with --params-file (head_correction 'fixed' with this g, h); the gait
+    it was tuned for, the figures measured and the provenance are comments (a ROS
+    parameters file holds nodes only).
+    """
+    params = {'/**/gait_node': {'ros__parameters': {
+        'head_correction': 'fixed', 'correction_gain': round(float(res.g), 5),
+        'correction_phase': round(float(res.h), 5)}}}
+    about = {'tuned_for': {'n_segments': gait.n_segments, 'kn': float(gait.kn),
+                           'alpha_rad': float(gait.alpha), 'omega_rad_s': float(gait.omega)},
+             'measured_deg_s': {k: round(float(res.metrics[k]), 4)
+                                for k in ('peak', 'rms', 'objective') if k in res.metrics},
+             'runs': int(res.runs), 'provenance': tune.provenance(argv)}
+    notes = yaml.dump(about, Dumper=_PlainDumper, sort_keys=False, default_flow_style=None)
+    with open(path, 'w') as f:
+        f.write('# snake-tune for one gait: its head correction (g, h). Use it with\n'
+                f'#   snake-sim --correction fixed --correction-gain {res.g:.5f} '
+                f'--correction-phase {res.h:.5f}\n'
+                '# or give this file to gait_node with --params-file (after\n'
+                '# config/snake.yaml, so that it wins).\n#\n'
+                + ''.join(f'# {line}\n' for line in notes.splitlines()))
+        yaml.dump(params, f, Dumper=_PlainDumper, sort_keys=False, default_flow_style=False)
+
+
 def write_table(path, table):
     """Write a table as YAML with a header saying what it is."""
     os.makedirs(os.path.dirname(path) or '.', exist_ok=True)
@@ -430,6 +458,8 @@ def _main(argv):
         tune.episode_options(args.pipeline)
     except ValueError as e:
         ap.error(in_degrees(e, _DEGREE_OPTIONS))
+    if args.out and not (args.table or args.third or args.turning or args.evaluate):
+        make_dirs(os.path.dirname(args.out) or '.')   # before the runs, not after
     out = args.out or os.path.join('config', TABLE_NAME)
     if args.evaluate:
         try:
@@ -445,6 +475,9 @@ def _main(argv):
             f'tuned (g, h) = ({res.g:.4f}, {res.h:.4f}) in {res.runs} runs ({res.wall_s:.0f} s); '
             f'peak {res.metrics["peak"]:.2f} deg/s, rms {res.metrics["rms"]:.2f} deg/s; '
             f'kinematic seed (1, {kin:.4f})\n')
+        if args.out:
+            write_gait_result(args.out, gait, res, argv)
+            sys.stdout.write(f'wrote {args.out}\n')
         return 0
     if args.backend != 'pybullet':
         ap.error('--table, --third and --turning tune on the pybullet backend')

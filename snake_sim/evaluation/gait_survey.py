@@ -28,7 +28,6 @@ of its segments): 0 deg is straight ahead (head first), +90 deg its left; turnin
 counter-clockwise positive.
 """
 
-import argparse
 import json
 import math
 import os
@@ -38,6 +37,7 @@ import typing
 import numpy as np
 
 from snake_description.urdf import HORN_MASS_KG
+from snake_gait.cli_support import ArgumentParser
 from snake_gait.gaits import gait_names
 from snake_gait.params import GaitParams
 from snake_sim.evaluation.episode import run_episode
@@ -278,7 +278,7 @@ def survey(gaits=None, duration_s=DURATION_S, warmup_s=WARMUP_S, other_ground=Fa
 
 def main(argv=None):
     """Measure every gait and write the table, plot and video; returns the exit status."""
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog='python -m snake_sim.evaluation.gait_survey',
         description='Run every gait on its ground; write a top-view plot and video of all '
         'of them side by side, and the table of speed, direction and effort.')

@@ -131,9 +131,10 @@ def learning(results, reference_peak=None):
     Return the per-cycle peaks of each run and when the last one got LEARNING_FACTOR lower.
 
     results: {label: EpisodeResult}, the first the baseline (uncorrected). The reference is
-    reference_peak (deg/s), default the baseline's peak over its metrics window; 'reached' is the first cycle of the last
-    run from which every cycle's peak is at most reference / LEARNING_FACTOR (None if it
-    does not get there), with its end time and the ratio then and in the last cycle.
+    reference_peak (deg/s), by default the baseline's peak over its metrics window;
+    'reached' is the first cycle of the last run from which every cycle's peak is at most
+    reference / LEARNING_FACTOR (None if it does not get there), with its times and the
+    ratio then; 'last_cycle' the same of the last cycle.
     """
     from snake_sim.evaluation.metrics import cycle_peaks, first_cycle_below
     labels = list(results)

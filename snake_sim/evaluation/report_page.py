@@ -127,15 +127,16 @@ def write_compare_page(out_dir, summary, reports):
     windows = summary['windows']
     table = summary['table']
     n = windows[labels[0]]['cycles']
-    body = [f'<p>Runs: ' + ', '.join(
+    body = ['<p>Runs: ' + ', '.join(
         f'<a href="../{_esc(k)}/index.html">{_esc(k)}</a> (head_correction = '
         f'{_esc(reports[k]["params"]["gait"]["head_correction"])})' for k in labels)
         + f'. Each column over the last {n} whole steady gait cycles of its run; ratio = '
         f'{_esc(labels[0])} / {_esc(labels[-1])}. <a href="report.json">report.json</a></p>',
         '<table><tr><th>metric</th>' + ''.join(f'<th>{_esc(k)}</th>' for k in labels)
         + '<th>ratio</th></tr>',
-        '<tr><td>window</td>' + ''.join(f'<td>{_esc(window_text(windows[k]))}</td>'
-                                         for k in labels) + '<td></td></tr>']
+        '<tr><td>window</td>'
+        + ''.join(f'<td>{_esc(window_text(windows[k]))}</td>' for k in labels)
+        + '<td></td></tr>']
     for key, row in table.items():
         body.append(f'<tr><td><code>{_esc(key)}</code></td>'
                     + ''.join(f'<td>{_fmt(row[k])}</td>' for k in labels)

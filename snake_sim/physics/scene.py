@@ -24,8 +24,9 @@ import os
 import tempfile
 import typing
 
-import pybullet
 import pybullet_data
+
+from snake_sim.physics.bullet import pybullet
 
 # The thesis's row of six cubes across the view, far ahead (its camera test).
 CUBE_SIZE_M = 0.4

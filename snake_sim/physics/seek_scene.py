@@ -31,10 +31,10 @@ import dataclasses
 import math
 
 import numpy as np
-import pybullet
 
 from snake_description.urdf import camera_offset
 from snake_gait.validation import in_range
+from snake_sim.physics.bullet import pybullet
 
 CAN_DIAMETER_M = 0.066      # the thesis's drink can
 CAN_HEIGHT_M = 0.115

@@ -36,14 +36,13 @@ import typing
 
 import numpy as np
 import numpy.typing as npt
-import pybullet
-from pybullet_utils import bullet_client
 
 from snake_description.urdf import build_urdf, camera_offset, segment_link
 from snake_gait import quaternion
 from snake_gait.joints import joint_names
 from snake_sim.physics import ground
 from snake_sim.physics import scene
+from snake_sim.physics.bullet import bullet_client, pybullet
 from snake_sim.physics.params import GRAVITY_M_S2, SimParams
 
 

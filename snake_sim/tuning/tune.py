@@ -501,9 +501,7 @@ def provenance(argv=None):
     """Return what regenerating a table needs beyond its settings: versions, revision, date."""
     import datetime
     import importlib.metadata
-    import os
     import platform
-    import subprocess
     import sys
     versions = {'python': platform.python_version()}
     for pkg in ('numpy', 'scipy', 'pybullet', 'snake_robot'):
@@ -511,17 +509,8 @@ def provenance(argv=None):
             versions[pkg] = importlib.metadata.version(pkg)
         except importlib.metadata.PackageNotFoundError:
             versions[pkg] = None
-    here = os.path.dirname(os.path.abspath(__file__))
-    rev = None
-    try:
-        rev = subprocess.run(['git', 'rev-parse', 'HEAD'], cwd=here, capture_output=True,
-                             text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'],
-                               cwd=here, capture_output=True, text=True, timeout=10).stdout
-        if dirty.strip():
-            rev += ' (with uncommitted changes)'
-    except (OSError, subprocess.SubprocessError):
-        pass
+    from snake_gait.resources import source_revision
+    rev = source_revision()
     argv = sys.argv[1:] if argv is None else argv
     return {'command': ' '.join(['snake-tune'] + [str(a) for a in argv]),
             'date': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
