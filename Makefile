@@ -28,7 +28,8 @@ venv-test:
 demo: venv-run
 	$(VENV)/bin/snake-sim --compare --correction feedback --pipeline --profile realistic \
 	  --duration-s 16 --out $(OUT)
-	@echo "Open $(OUT)/compare/index.md (plots, videos, report.json)"
+	@echo "Open $(OUT)/compare/index.html in a browser (or index.md: plots, videos, report.json)."
+	@echo "The commands are in $(VENV)/bin: source $(VENV)/bin/activate (then snake-sim --help)."
 
 # Every gait on its ground, side by side: a top-view plot and video, and the table.
 demo-gaits: venv-run

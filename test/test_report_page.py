@@ -197,4 +197,13 @@ def test_the_compare_page_plays_in_chromium(demo, tmp_path):
         shot = page.screenshot(str(tmp_path / 'compare_page.png'))
         page.pump(0.5)
         assert page.errors == []
+        # A run's own page: its head-camera video and its two plots.
+        run = b.open_page((demo / 'corrected' / 'index.html').as_uri())
+        assert run.wait_for('document.querySelector("video").readyState >= 2')
+        assert run.evaluate('document.querySelector("video").duration') == \
+            pytest.approx(9.0, abs=0.2)
+        assert min(run.evaluate('Array.from(document.images).map(i => i.naturalWidth)')) > 100
+        run.screenshot(str(tmp_path / 'run_page.png'))
+        run.pump(0.5)
+        assert run.errors == []
     assert os.path.getsize(shot) > 50_000

@@ -277,7 +277,7 @@ class _Progress:
 
 def _print_compare(summary):
     """Print the comparison's headline: the peaks, their windows, and the learning."""
-    from snake_sim.evaluation.report import learning_text, window_text
+    from snake_sim.evaluation.report_page import learning_text, window_text
     off_label, on_label = summary['runs'][0], summary['runs'][-1]
     row = summary['table']['head_yaw_rate_deg_s.peak']
     off, on = row[off_label], row[on_label]

@@ -306,7 +306,8 @@ def main(argv=None):
     if not args.no_video:
         video = write_top_view_video(ms, os.path.join(args.out, 'gaits_top_view.mp4'))
         if video is None:
-            sys.stderr.write('gait_survey: warning: OpenCV has no mp4 encoder: no video\n')
+            sys.stderr.write('gait_survey: warning: no video encoder (PyAV or OpenCV): no '
+                             'video\n')
     print('\n'.join(rows))
     print(f'wrote {args.out}/gaits_top_view.png, gaits_top_view.mp4, gaits.md, gaits.json')
     return 0

@@ -29,6 +29,8 @@ import os
 import numpy as np
 
 from snake_sim.evaluation.metrics import get_key, KEYS, lowpass
+from snake_sim.evaluation.report_page import fmt as _fmt, learning_text, window_text
+from snake_sim.evaluation.report_page import write_compare_page, write_run_page
 
 SCHEMA = 'snake_sim.evaluation.report/1'
 # The figures a correction is meant to cut: the comparison gives their ratio.
@@ -101,10 +103,16 @@ def plot_yaw_rate(results, path, windows=None):
         y = lo - (0.04 + 0.05 * k) * (hi - lo)
         ax.plot([w['start_s'], w['end_s']], [y, y], color=f'C{k}', lw=4, solid_capstyle='butt')
     ax.set_ylim(lo - (0.06 + 0.05 * len(results)) * (hi - lo), hi)
-    ax.set_xlabel('time (s); bars: the metrics window of each run')
-    ax.set_ylabel('head yaw rate (deg/s)')
-    ax.set_title('Head yaw rate')
-    ax.grid(True, alpha=0.3)
+    _finish(plt, fig, ax, path, 'time (s); bars: the metrics window of each run',
+            'head yaw rate (deg/s)', 'Head yaw rate')
+
+
+def _finish(plt, fig, ax, path, xlabel, ylabel, title):
+    # Labels, a grid, the legend below the axes (on no curve), saved and closed.
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, which='both', alpha=0.3)
     ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.16), ncol=1, fontsize=8,
               frameon=False)
     fig.tight_layout()
@@ -188,15 +196,10 @@ def plot_learning(info, path):
                 label=f'{info["label"]}: {info["factor"]:g}x lower from cycle {hit["cycle"]} '
                 f'on (it starts at t = {hit["start_s"]:.2f} s: the red line)')
     ax.set_yscale('log')
-    ax.set_xlabel('time (s); each point: one whole gait cycle after the ramp, at its middle')
-    ax.set_ylabel('peak head yaw rate in the cycle (deg/s, log)')
-    ax.set_title('Learning: the peak head yaw rate cycle by cycle')
-    ax.grid(True, which='both', alpha=0.3)
-    ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.16), ncol=1, fontsize=8,
-              frameon=False)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(plt, fig, ax, path,
+            'time (s); each point: one whole gait cycle after the ramp, at its middle',
+            'peak head yaw rate in the cycle (deg/s, log)',
+            'Learning: the peak head yaw rate cycle by cycle')
 
 
 def plot_paths(results, path):
@@ -275,7 +278,6 @@ def write_run(result, out_dir, run_info=None, label='', bag=True, video=True):
         files['rosbag2_mcap'] = 'bag'
     report = report_dict(result, run_info, files)
     write_json(os.path.join(out_dir, 'report.json'), report)
-    from snake_sim.evaluation.report_page import write_run_page
     write_run_page(out_dir, report, label)
     return report
 
@@ -364,47 +366,13 @@ def write_compare(results, reports, out_dir, video=True):
     summary = _clean(summary)
     write_json(os.path.join(out_dir, 'report.json'), summary)
     _write_index(out_dir, labels, table, files, reports, windows, learned)
-    from snake_sim.evaluation.report_page import write_compare_page
     write_compare_page(out_dir, summary, reports)
     return summary
-
-
-def _fmt(x):
-    if x is None:
-        return '-'
-    if abs(x) >= 100:
-        return f'{x:.1f}'
-    if abs(x) >= 1:
-        return f'{x:.2f}'
-    return f'{x:.3f}'
 
 
 def _run_label(k, reports):
     mode = reports[k]['params']['gait']['head_correction']
     return f'`{k}` (head_correction = {mode})'
-
-
-def window_text(w):
-    """Return a window dict as text: '5.46-15.06 s, 6 cycles'."""
-    return f'{w["start_s"]:.2f}-{w["end_s"]:.2f} s, {w["cycles"]} cycles'
-
-
-def learning_text(info):
-    """Return the learning summary as one sentence (None without a reference)."""
-    ref, last, hit = info['reference_peak_deg_s'], info['last_cycle'], info['reached']
-    if ref is None or last is None:
-        return None
-    f = info['factor']
-    if hit is None:
-        head = f'{info["label"]} does not stay {f:g}x below the {info["reference_label"]} ' \
-            f'peak ({ref:.1f} deg/s) in this run'
-    else:
-        head = f'{info["label"]} is {f:g}x below the {info["reference_label"]} peak ' \
-            f'({ref:.1f} deg/s) from gait cycle {hit["cycle"]} after the ramp on (from t = ' \
-            f'{hit["start_s"]:.2f} s)'
-    ratio = f'{last["ratio"]:.1f}x' if last['ratio'] else 'n/a'
-    return (f'{head}; its last cycle ({last["start_s"]:.2f}-{last["end_s"]:.2f} s) peaks at '
-            f'{last["peak_deg_s"]:.2f} deg/s, {ratio} lower')
 
 
 def _write_index(out_dir, labels, table, files, reports, windows, learned):

@@ -41,9 +41,38 @@ def _esc(x):
     return html.escape(str(x), quote=True)
 
 
-def _fmt(x):
-    from snake_sim.evaluation.report import _fmt as fmt
-    return fmt(x)
+def fmt(x):
+    """Return a figure as short text: 234.5, 7.98, 0.416; None as '-'."""
+    if x is None:
+        return '-'
+    if abs(x) >= 100:
+        return f'{x:.1f}'
+    if abs(x) >= 1:
+        return f'{x:.2f}'
+    return f'{x:.3f}'
+
+
+def window_text(w):
+    """Return a window dict as text: '5.46-15.06 s, 6 cycles'."""
+    return f'{w["start_s"]:.2f}-{w["end_s"]:.2f} s, {w["cycles"]} cycles'
+
+
+def learning_text(info):
+    """Return the learning summary as one sentence (None without a reference)."""
+    ref, last, hit = info['reference_peak_deg_s'], info['last_cycle'], info['reached']
+    if ref is None or last is None:
+        return None
+    f = info['factor']
+    if hit is None:
+        head = f'{info["label"]} does not stay {f:g}x below the {info["reference_label"]} ' \
+            f'peak ({ref:.1f} deg/s) in this run'
+    else:
+        head = f'{info["label"]} is {f:g}x below the {info["reference_label"]} peak ' \
+            f'({ref:.1f} deg/s) from gait cycle {hit["cycle"]} after the ramp on (from t = ' \
+            f'{hit["start_s"]:.2f} s)'
+    ratio = f'{last["ratio"]:.1f}x' if last['ratio'] else 'n/a'
+    return (f'{head}; its last cycle ({last["start_s"]:.2f}-{last["end_s"]:.2f} s) peaks at '
+            f'{last["peak_deg_s"]:.2f} deg/s, {ratio} lower')
 
 
 def _page(title, body):
@@ -103,7 +132,7 @@ def write_run_page(out_dir, report, label=''):
             f'{w["start_s"]:.2f} s to {w["end_s"]:.2f} s. '
             '<a href="report.json">report.json</a></p>',
             '<table><tr><th>metric</th><th>value</th></tr>']
-    body += [f'<tr><td><code>{_esc(k)}</code></td><td>{_fmt(get_key(report, k))}</td></tr>'
+    body += [f'<tr><td><code>{_esc(k)}</code></td><td>{fmt(get_key(report, k))}</td></tr>'
              for k in KEYS]
     body.append('</table>')
     if 'head_camera_video' in files:
@@ -121,7 +150,6 @@ def write_run_page(out_dir, report, label=''):
 
 def write_compare_page(out_dir, summary, reports):
     """Write out_dir/index.html for a comparison (write_compare's summary) of reports."""
-    from snake_sim.evaluation.report import learning_text, window_text
     labels = summary['runs']
     files = summary['files']
     windows = summary['windows']
@@ -139,8 +167,8 @@ def write_compare_page(out_dir, summary, reports):
         + '<td></td></tr>']
     for key, row in table.items():
         body.append(f'<tr><td><code>{_esc(key)}</code></td>'
-                    + ''.join(f'<td>{_fmt(row[k])}</td>' for k in labels)
-                    + f'<td>{_fmt(row["ratio"])}</td></tr>')
+                    + ''.join(f'<td>{fmt(row[k])}</td>' for k in labels)
+                    + f'<td>{fmt(row["ratio"])}</td></tr>')
     body.append('</table>')
     if 'camera_side_by_side_video' in files:
         body.append(_video(files['camera_side_by_side_video'],
