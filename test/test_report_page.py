@@ -176,6 +176,8 @@ def test_every_page_is_self_contained(demo, page):
 
 def test_the_compare_page_plays_in_chromium(demo, tmp_path):
     browser = pytest.importorskip('browser')
+    pytest.importorskip('websocket', reason='websocket-client (requirements/test.txt) is needed '
+                        "to speak Chromium's DevTools protocol")
     if browser.chromium_path() is None:
         pytest.skip('no chromium on PATH (tools/bootstrap.sh test installs the Debian package '
                     'chromium where it runs as root)')

@@ -38,8 +38,10 @@ outputs (in --out; with --compare one folder per run plus compare/):
                      body_lengths_per_cycle, heading_drift_deg_per_cycle,
                      camera_shift_px_per_frame.rms/.peak, real_time_factor, ...)
   head_yaw_rate.png  head yaw rate against time;  paths.png  top view of head and tail
-  head_camera.mp4    the head camera;  bag/  rosbag2 (MCAP) of the run's topics
-  compare/index.md   the comparison table, overlaid plots, side-by-side video
+  head_camera.mp4    the head camera (H.264);  bag/  rosbag2 (MCAP) of the run's topics
+  index.html         all of it as a page: open it in a browser (videos inline)
+  compare/index.md   the comparison table, overlaid plots, side-by-side video (and
+                     index.html); learning.png: the peak head yaw rate cycle by cycle
 """
 
 

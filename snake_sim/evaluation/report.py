@@ -123,6 +123,8 @@ def _finish(plt, fig, ax, path, xlabel, ylabel, title):
 def _peak_in(result, window):
     if window == result.metrics['window']:
         return get_key(result.metrics, 'head_yaw_rate_deg_s.peak')
+    if not window.get('cycles'):
+        return None
     t = result.series['t']
     sel = (t >= window['start_s'] - 1e-9) & (t <= window['end_s'] + 1e-9)
     if not sel.any():
