@@ -197,6 +197,11 @@ def plot_learning(info, path):
                 mfc='none', mec='C3', mew=2,
                 label=f'{info["label"]}: {info["factor"]:g}x lower from cycle {hit["cycle"]} '
                 f'on (it starts at t = {hit["start_s"]:.2f} s: the red line)')
+    last = info['last_cycle']
+    if last is not None and last['ratio']:
+        mid = (last['start_s'] + last['end_s']) / 2.0
+        ax.annotate(f'{last["ratio"]:.0f}x lower', (mid, last['peak_deg_s']),
+                    textcoords='offset points', xytext=(0, 8), ha='center', fontsize=8)
     ax.set_yscale('log')
     _finish(plt, fig, ax, path,
             'time (s); each point: one whole gait cycle after the ramp, at its middle',

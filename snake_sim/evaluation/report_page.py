@@ -68,8 +68,8 @@ def learning_text(info):
             f'peak ({ref:.1f} deg/s) in this run'
     else:
         head = f'{info["label"]} is {f:g}x below the {info["reference_label"]} peak ' \
-            f'({ref:.1f} deg/s) from gait cycle {hit["cycle"]} after the ramp on (from t = ' \
-            f'{hit["start_s"]:.2f} s)'
+            f'({ref:.1f} deg/s) from gait cycle {hit["cycle"]} after the ramp ' \
+            f'(t = {hit["start_s"]:.2f} s) on'
     ratio = f'{last["ratio"]:.1f}x' if last['ratio'] else 'n/a'
     return (f'{head}; its last cycle ({last["start_s"]:.2f}-{last["end_s"]:.2f} s) peaks at '
             f'{last["peak_deg_s"]:.2f} deg/s, {ratio} lower')
