@@ -36,6 +36,10 @@
   <!-- rosbags (snake-sim's bags, snake-replay) has no rosdep key: on a ROS machine install
        it with pip: pip install rosbags (as the user, or in a venv that sees the system
        site packages; README.md, "ROS 2 tests"). -->
+  <!-- PyAV writes the videos as H.264, which browsers play: pip install av (its wheels
+       carry FFmpeg with libx264); without it they are MPEG-4 Part 2, after a warning. The
+       report-page test speaks to Chromium through websocket-client: pip install
+       websocket-client (and apt install chromium), or it skips. -->
   <!-- Used by the launch files. -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

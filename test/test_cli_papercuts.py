@@ -200,7 +200,7 @@ def test_the_bootstrap_warning_filter_is_valid_and_names_the_module():
     # by the module that issues it; a filter Python cannot parse would print a warning.
     text = (ROOT / 'tools' / 'bootstrap.sh').read_text()
     (flt,) = re.findall(r"PYTHONWARNINGS='([^']+)'", text)
-    import setuptools.command.editable_wheel as ew
+    ew = pytest.importorskip('setuptools.command.editable_wheel')   # bootstrap's setuptools
     assert flt.split(':')[3] == ew.__name__
     assert 'InformationOnly' in (ROOT / pathlib.Path(ew.__file__)).read_text()
     proc = subprocess.run([sys.executable, '-c', 'import warnings, setuptools.command.'

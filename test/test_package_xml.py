@@ -34,7 +34,8 @@ ROSDEP_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'pyth
                'pybullet_utils': 'python3-pybullet-pip', 'pytest': 'python3-pytest',
                'hypothesis': 'python3-hypothesis', 'tf2_ros': 'tf2_ros_py'}
 # No rosdep key: package.xml says how to install it instead.
-DOCUMENTED = {'rosbags': 'pip install rosbags'}
+DOCUMENTED = {'rosbags': 'pip install rosbags', 'av': 'pip install av',
+              'websocket': 'pip install websocket-client'}
 
 
 def _imports(folders):

@@ -80,11 +80,11 @@ def _write_h264(first, rest, fps, path):
     rate = fractions.Fraction(fps).limit_denominator(1000)
     first = _even(first)
     with av.open(path, mode='w', format='mp4', options={'movflags': '+faststart'}) as box:
-        stream = box.add_stream('libx264', rate=rate)
+        # The same file from the same frames: one thread, a fixed preset and quality.
+        stream = box.add_stream('libx264', rate=rate,
+                                options={'preset': 'medium', 'crf': '20', 'threads': '1'})
         stream.width, stream.height = first.shape[1], first.shape[0]
         stream.pix_fmt = 'yuv420p'
-        # The same file from the same frames: one thread, a fixed preset and quality.
-        stream.options = {'preset': 'medium', 'crf': '20', 'threads': '1'}
         for img in itertools.chain([first], rest):
             frame = av.VideoFrame.from_ndarray(_even(img), format='rgb24')
             for packet in stream.encode(frame):
