@@ -23,6 +23,7 @@ import html.parser
 import json
 import os
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -68,6 +69,8 @@ def test_both_columns_are_measured_over_the_same_number_of_cycles(demo):
         assert f'{label}: {text}' in index
     row = summary['table']['head_yaw_rate_deg_s.peak']
     assert row['ratio'] == pytest.approx(row['uncorrected'] / row['corrected'])
+    for link in re.findall(r'\]\(([^)]+)\)', index):               # every link resolves
+        assert (demo / 'compare' / link).exists(), link
 
 
 def test_the_learning_is_plotted_and_its_10x_point_found(demo, capsys):

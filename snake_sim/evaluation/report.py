@@ -419,7 +419,8 @@ def _write_index(out_dir, labels, table, files, reports, windows, learned):
     for k in labels:
         f = reports[k]['files']
         extra = ', '.join(f'[{v}](../{k}/{v})' for v in f.values())
-        lines.append(f'- `{k}`: [report.json](../{k}/report.json), {extra}')
+        lines.append(f'- `{k}`: [index.html](../{k}/index.html), '
+                     f'[report.json](../{k}/report.json), {extra}')
     lines += ['', 'The same as a web page, with the videos inline: [index.html](index.html). '
               'Replay a run in ROS tools: `ros2 bag play --clock results/<run>/bag` '
               '(topics under /snake, TF on /tf).', '']
