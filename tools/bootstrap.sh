@@ -56,13 +56,18 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip
 "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$reqs"
-"$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+# setuptools' editable install warns, on every install, that folders named like the package
+# could shadow it (InformationOnly): nothing a user can act on here, so it is not shown.
+PYTHONWARNINGS='ignore:::setuptools.command.editable_wheel' \
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
 
 if [ "$kind" = test ]; then
   # ament_copyright and ament_xmllint are not on PyPI: take Debian's packages, and expose
   # only those modules to the venv (not the rest of the system's dist-packages).
   need=()
-  for p in python3-ament-copyright python3-ament-xmllint python3-ament-lint libxml2-utils; do
+  # chromium: the report pages are opened in it headless (test/browser.py).
+  for p in python3-ament-copyright python3-ament-xmllint python3-ament-lint libxml2-utils \
+      chromium; do
     dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
   done
   if [ ${#need[@]} -gt 0 ]; then

@@ -28,7 +28,8 @@ import os
 import sys
 import time
 
-from snake_gait.cli_support import finite, in_degrees, make_dirs, parse_args, positive
+from snake_gait.cli_support import ArgumentParser, finite, in_degrees, make_dirs, parse_args
+from snake_gait.cli_support import positive
 from snake_gait.cli_support import RENAMED_FLAGS, run_main
 
 EPILOG = """\
@@ -37,8 +38,10 @@ outputs (in --out; with --compare one folder per run plus compare/):
                      body_lengths_per_cycle, heading_drift_deg_per_cycle,
                      camera_shift_px_per_frame.rms/.peak, real_time_factor, ...)
   head_yaw_rate.png  head yaw rate against time;  paths.png  top view of head and tail
-  head_camera.mp4    the head camera;  bag/  rosbag2 (MCAP) of the run's topics
-  compare/index.md   the comparison table, overlaid plots, side-by-side video
+  head_camera.mp4    the head camera (H.264);  bag/  rosbag2 (MCAP) of the run's topics
+  index.html         all of it as a page: open it in a browser (videos inline)
+  compare/index.md   the comparison table, overlaid plots, side-by-side video (and
+                     index.html); learning.png: the peak head yaw rate cycle by cycle
 """
 
 
@@ -135,7 +138,7 @@ def add_simulation_arguments(ap, duration_default=20.0,
 
 def build_parser():
     """Return the argument parser of snake-sim."""
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog='snake-sim', description='Simulate the snake robot (PyBullet) running its gait, '
         'and measure the head motion, speed and camera swing.',
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -274,6 +277,23 @@ class _Progress:
                          ' m/s\n')
 
 
+def _print_compare(summary):
+    """Print the comparison's headline: the peaks, their windows, and the learning."""
+    from snake_sim.evaluation.report_page import learning_text, window_text
+    off_label, on_label = summary['runs'][0], summary['runs'][-1]
+    row = summary['table']['head_yaw_rate_deg_s.peak']
+    off, on = row[off_label], row[on_label]
+    if off is None or not on:
+        return
+    w = summary['windows']
+    print(f'peak head yaw rate over the last {w[off_label]["cycles"]} steady cycles of each '
+          f'run: {off_label} {off:.1f} deg/s ({window_text(w[off_label])}), {on_label} '
+          f'{on:.1f} deg/s ({window_text(w[on_label])}): {off / on:.1f}x lower')
+    text = learning_text(summary['learning'])
+    if text:
+        print(f'learning: {text} (compare/learning.png)')
+
+
 def main(argv=None):
     """Run snake-sim; returns the exit status (0 done, 2 bad arguments, 1 failure)."""
     return run_main('snake-sim', _main, argv)
@@ -283,6 +303,9 @@ def _main(argv):
     parser = build_parser()
     args = parse_args(parser, argv, RENAMED_FLAGS['snake-sim'])
     if args.task == 'seek':
+        if args.no_camera:
+            parser.error('--task seek finds the can with the head camera: it cannot run with '
+                         '--no-camera')
         from snake_sim.evaluation.seek_task import run_from_args
         make_dirs(args.out)
         return run_from_args(args, parser, argv)
@@ -321,14 +344,10 @@ def _main(argv):
             if not args.compare:
                 print(f'wrote {os.path.join(out_dir, "report.json")}')
         if args.compare:
-            write_compare(results, reports, os.path.join(args.out, 'compare'),
-                          video=not args.no_video)
-            off = reports['uncorrected']['head_yaw_rate_deg_s']['peak']
-            on = reports['corrected']['head_yaw_rate_deg_s']['peak']
-            if off is not None and on:
-                print(f'peak head yaw rate: uncorrected {off:.1f} deg/s, corrected '
-                      f'{on:.1f} deg/s ({off / on:.1f}x lower)')
-            print(f'wrote {os.path.join(args.out, "compare", "index.md")}')
+            summary = write_compare(results, reports, os.path.join(args.out, 'compare'),
+                                    video=not args.no_video)
+            _print_compare(summary)
+            print(f'wrote {os.path.join(args.out, "compare", "index.md")} and index.html')
     except KeyboardInterrupt:
         sys.stderr.write('snake-sim: interrupted\n')
         return 130
