@@ -31,11 +31,9 @@ transitions itself, like `ros2 lifecycle set`. See docs/driver.md for parameters
 the lifecycle and calibration.
 """
 
-import dataclasses
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -48,9 +46,8 @@ from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import maestro_error_text, make_protocol
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import CommandWatchdog, JointCommandRejected, parse_joint_targets
-from snake_gait.fields import param_name
 from snake_gait.joints import joint_names
-from snake_gait.node_support import FieldParameters, run_node
+from snake_gait.node_support import FieldParameters, ParameterFlow, run_node
 
 
 class ConfigError(ValueError):
@@ -73,8 +70,7 @@ class DriverNode(LifecycleNode):
             self._fields.declare(DriverSettings)
         except (ValueError, ParameterException) as e:
             raise ConfigError(str(e)) from None
-        self.add_pre_set_parameters_callback(self._fields.pre_set)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        ParameterFlow(self, self._fields, self._check_settings, self._apply_settings)
         if self._p('autostart'):
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 raise ConfigError(self._config_error)
@@ -192,17 +188,12 @@ class DriverNode(LifecycleNode):
 
     # ---------------------------------------------------------------- parameters
 
-    def _on_set_parameters(self, params):
-        values = self._fields.values(DriverSettings)
-        by_param = {param_name(f): f.name for f in dataclasses.fields(DriverSettings)}
-        values.update({by_param[p.name]: p.value for p in params if p.name in by_param})
-        try:
-            settings = DriverSettings(**values)
-        except ValueError as e:
-            return SetParametersResult(successful=False, reason=str(e))
+    def _check_settings(self, values):
+        return DriverSettings(**self._fields.values(DriverSettings, values))
+
+    def _apply_settings(self, settings, names):
         if getattr(self, '_watchdog', None) is not None:
             self._watchdog.timeout_s = settings.command_timeout_s
-        return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------------- callbacks
 

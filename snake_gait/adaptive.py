@@ -68,9 +68,10 @@ class CorrectionTable:
         self.meta = dict(meta or {})
         shape = (len(self.alpha), len(self.omega))
         for name, grid in (('alpha_rad', self.alpha), ('omega_rad_s', self.omega)):
-            if not grid or any(b <= a for a, b in zip(grid, grid[1:])):
+            if not grid or any(b <= a for a, b in zip(grid, grid[1:])) or \
+                    not all(math.isfinite(x) for x in grid):
                 raise ValueError(f'correction table: {name} must be a non-empty, strictly '
-                                 f'increasing list (got {grid})')
+                                 f'increasing list of finite numbers (got {grid})')
         grids = [('g', self.g), ('h', self.h)]
         self.terms: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for name, kk, hh in (('turn', turn_k, turn_h), ('third', third_k, third_h)):
@@ -86,13 +87,32 @@ class CorrectionTable:
     @classmethod
     def load(cls, path: str) -> 'CorrectionTable':
         """Read a table written by snake-tune; raises ValueError naming the file and the key."""
-        with open(path) as f:
-            data = yaml.safe_load(f)
+        try:
+            with open(path, encoding='utf-8') as f:
+                data = yaml.safe_load(f)
+        except OSError as e:
+            raise ValueError(f'{path}: cannot read the correction table ({e.strerror or e})'
+                             ) from None
+        except UnicodeDecodeError:
+            raise ValueError(f'{path}: not a correction table (not a UTF-8 text file)'
+                             ) from None
+        except yaml.YAMLError as e:
+            mark = getattr(e, 'problem_mark', None)
+            where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+            raise ValueError(f'{path}: correction table YAML error{where}: '
+                             f'{getattr(e, "problem", None) or e}') from None
         if not isinstance(data, dict):
             raise ValueError(f'{path}: not a correction table (expected a mapping)')
         missing = [k for k in ('alpha_rad', 'omega_rad_s', 'g', 'h') if k not in data]
         if missing:
             raise ValueError(f'{path}: missing key(s) {missing}')
+        for key in ('beta_rad', 'kn', 'n_segments'):
+            value = data.get(key)
+            if value is not None and (isinstance(value, bool) or
+                                      not isinstance(value, (int, float)) or
+                                      not math.isfinite(value)):
+                raise ValueError(f'{path}: {key} = {value!r} is not allowed: it must be a '
+                                 'finite number')
         try:
             return cls(data['alpha_rad'], data['omega_rad_s'], data['g'], data['h'],
                        {k: v for k, v in data.items() if k not in ('g', 'h')},
@@ -326,6 +346,7 @@ class PhaseLearner:
         self._gain_key: tuple[float, float] | None = None
         self._gain: list[complex] = []
         self._none = [0j] * harmonics
+        self.dropped = 0        # learning updates refused as not finite
 
     def adopt(self, other: 'PhaseLearner') -> None:
         """Take over what another learner has learned (a change of settings, no jump)."""
@@ -445,16 +466,33 @@ class PhaseLearner:
                 for i in range(len(acc)):
                     acc[i] += z
                     z *= zc
-        self._dc = dc
         self._last_sample_ph = last
         if acc is None:
             return
+        # No non-finite update enters the learned state: finite but extreme rates can
+        # overflow on the way (1e308 - (-1e308)); such a tick is dropped whole and counted.
+        # Each coefficient stays within the amplitude bound, so a sum of them cannot
+        # overflow either.
+        bound = self.max_rad / a
         v_lo, v_hi = self._coeffs(lo), self._coeffs(hi)
         f0 = 1.0 - f
+        new_lo, new_hi = list(v_lo), list(v_hi)
         for i in range(len(gain)):
             d = gain[i] * acc[i]
-            v_lo[i] += d * f0
-            v_hi[i] += d * f
+            new_lo[i] = _bounded(v_lo[i] + d * f0, bound)
+            new_hi[i] = _bounded(v_hi[i] + d * f, bound)
+        if dc is None or not math.isfinite(dc) or not all(
+                cmath.isfinite(c) for c in new_lo + new_hi):
+            self.dropped += 1
+            return
+        self._dc = dc
+        v_lo[:] = new_lo
+        v_hi[:] = new_hi
+
+
+def _bounded(c: complex, bound: float) -> complex:
+    m = abs(c)
+    return c * (bound / m) if m > bound else c
 
 
 class FeedbackCorrection:
@@ -475,7 +513,8 @@ class FeedbackCorrection:
         self.turn_gains = self.base.turn_gains
         self.third_gains = self.base.third_gains
         self.learner = PhaseLearner(params.feedback_harmonics, params.feedback_learning_rate,
-                                    params.feedback_lag_s, params.feedback_max_rad)
+                                    params.feedback_lag_s,
+                                    min(params.feedback_max_rad, params.joint_limit_rad))
         self._rate = 0.0
 
     def adopt(self, other: object) -> None:

@@ -127,6 +127,7 @@ class Spec:
     ros_name: typing.Optional[str] = None
     note: str = ''
     check: bool = True
+    min_on: typing.Optional[float] = None
 
     @property
     def low_value(self) -> typing.Optional[float]:
@@ -170,8 +171,8 @@ def field(default: typing.Any, description: str, unit: str = '', low: typing.Any
           high: typing.Any = None, *, low_open: bool = False, high_open: bool = False,
           read_only: bool = False, choices: typing.Optional[typing.Iterable[typing.Any]] = None,
           aliases: typing.Iterable[typing.Union[str, Alias]] = (),
-          ros_name: typing.Optional[str] = None, note: str = '', check: bool = True
-          ) -> typing.Any:
+          ros_name: typing.Optional[str] = None, note: str = '', check: bool = True,
+          min_on: typing.Optional[float] = None) -> typing.Any:
     """
     Return a dataclasses.field carrying the parameter's metadata (one line per parameter).
 
@@ -184,13 +185,15 @@ def field(default: typing.Any, description: str, unit: str = '', low: typing.Any
     unit). ros_name: the ROS parameter name when it is not the field name (a dotted group,
     'reconnect.min_backoff_s'). note: appended to the description (and to a range error),
     e.g. '0.0 = derive from kn'. check: False when __post_init__ checks the field itself.
+    min_on: for a field where 0 means off, the smallest other value (5e-324 s is no
+    timeout).
     """
     if isinstance(default, list):
         default = tuple(default)
     spec = Spec(description, unit, low, high, low_open, high_open, read_only,
                 None if choices is None else tuple(choices),
                 tuple(Alias(a) if isinstance(a, str) else a for a in aliases), ros_name, note,
-                check)
+                check, min_on)
     return dataclasses.field(default=default, metadata={'spec': spec})
 
 
@@ -295,6 +298,9 @@ def _check(obj: typing.Any, f: dataclasses.Field[typing.Any], s: Spec) -> None:
     if (out <= low if s.low_open else out < low) or (out >= high if s.high_open else out > high):
         unit = (s.unit + _tail(s)).strip()
         raise OutOfRange(name, value, low, high, s.low_open, s.high_open, unit)
+    if s.min_on is not None and out != 0.0 and abs(out) < s.min_on:
+        raise ValueError(f'{name} = {value!r} is not allowed: it must be 0 (off) or at least '
+                         f'{s.min_on:g} {s.unit}'.rstrip())
 
 
 def _tail(s: Spec) -> str:

@@ -28,7 +28,6 @@ import dataclasses
 import math
 
 from geometry_msgs.msg import Twist
-from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -42,7 +41,9 @@ from snake_gait.commands import parse_gait_command, twist_to_command
 from snake_gait.corrections import HeadSensors
 from snake_gait.fields import aliases
 from snake_gait.node_settings import GaitNodeSettings
-from snake_gait.node_support import FieldParameters, run_node
+from snake_gait.adaptive import TunedCorrection
+from snake_gait.node_support import check_file, check_topic, FieldParameters, OutputCheck
+from snake_gait.node_support import ParameterFlow, run_node
 from snake_gait.params import GaitParams
 from snake_gait.ros2_control import controller_order, reorder
 from std_msgs.msg import Float64MultiArray
@@ -83,8 +84,12 @@ class GaitNode(Node):
         self._fields.declare(GaitNodeSettings, skip=('controller_joints',))
         if self.get_parameter('head_correction').value is False:
             self.set_parameters([Parameter('head_correction', value='off')])
-        # Raises ValueError (naming the field) for an invalid combination at start-up.
+        # Raises ValueError (naming the field or file) for an invalid combination at start-up.
         self._params = self._gait_params_from({})
+        check_file('correction_table', self._params.correction_table,
+                   lambda _path: TunedCorrection(self._params))
+        for key in ('forward_command_topic', 'trajectory_topic'):
+            check_topic(self, key, self.get_parameter(key).value)
         self._gen = gen_mod.GaitGenerator(self._params)
         self._settings = GaitNodeSettings(**self._fields.values(GaitNodeSettings))
         self._watchdog = CommandWatchdog(self.get_parameter('command_timeout_s').value)
@@ -94,10 +99,9 @@ class GaitNode(Node):
         self._imu_queue = []        # (sample time on the node clock, yaw or None, rate)
         self._event_logged = {}
         self._last_tick = None
-        self.add_pre_set_parameters_callback(
-            lambda params: _head_correction_false_is_off(self._fields.pre_set(params)))
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._outputs = OutputCheck(self)
+        ParameterFlow(self, self._fields, self._check_settings, self._apply_parameters,
+                      pre=_head_correction_false_is_off)
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._pub_cmd = self.create_publisher(JointState, 'joint_commands', reliable)
@@ -130,30 +134,23 @@ class GaitNode(Node):
         values.update({k: v for k, v in changes.items() if k in _GAIT_FIELDS})
         return GaitParams(**values)
 
-    def _settings_from(self, changes):
-        values = self._fields.values(GaitNodeSettings)
-        values.update({k: v for k, v in changes.items() if k in values})
-        return GaitNodeSettings(**values)
+    def _check_settings(self, values):
+        # A candidate set ({parameter name: value}): every value checked, files and topics
+        # too, before anything is applied (snake_gait.node_support.ParameterFlow).
+        params = GaitParams(**self._fields.values(GaitParams, values))
+        settings = GaitNodeSettings(**self._fields.values(GaitNodeSettings, values))
+        if 'controller_joints' in values:
+            controller_order(values['controller_joints'], self._gen.names)
+        for key in ('forward_command_topic', 'trajectory_topic'):
+            check_topic(self, key, values[key])
+        check_file('correction_table', params.correction_table,
+                   lambda _path: TunedCorrection(params))
+        return params, settings
 
-    def _validate_parameters(self, params):
-        changes = {p.name: p.value for p in params}
-        for p in params:
-            if p.type_ == ParameterType.PARAMETER_NOT_SET:
-                return SetParametersResult(successful=False,
-                                           reason=f'{p.name} cannot be unset')
-        try:
-            self._gait_params_from(changes)
-            self._settings_from(changes)
-            if 'controller_joints' in changes:
-                controller_order(changes['controller_joints'], self._gen.names)
-        except (TypeError, ValueError) as e:
-            return SetParametersResult(successful=False, reason=str(e))
-        return SetParametersResult(successful=True)
-
-    def _apply_parameters(self, params):
-        names = {p.name for p in params}
+    def _apply_parameters(self, built, names):
+        params, self._settings = built
         if names & _GAIT_NAMES:
-            self._params = self._gait_params_from({})
+            self._params = params
             self._gen.set_params(self._params)
         if 'command_timeout_s' in names:
             self._watchdog.timeout_s = self.get_parameter('command_timeout_s').value
@@ -251,15 +248,17 @@ class GaitNode(Node):
         msg.name = list(out.names)
         msg.position = out.positions.tolist()
         msg.velocity = out.velocities.tolist()
-        self._pub_cmd.publish(msg)
-
         state = JointState()
         state.header.stamp = msg.header.stamp
         state.name = list(STATE_NAMES)
         state.position = [out.omega, out.alpha, out.gamma, out.phase, out.correction,
                           out.correction_g, out.correction_h, out.caterpillar_weight]
-        self._pub_state.publish(state)
-        self._publish_ros2_control(msg)
+        # Checked at the boundary: a non-finite value is never published (one line says so).
+        if self._outputs.finite('joint_commands', msg.name, msg.position, msg.velocity):
+            self._pub_cmd.publish(msg)
+            self._publish_ros2_control(msg)
+        if self._outputs.finite('gait/state', state.name, state.position):
+            self._pub_state.publish(state)
 
     # ros2_control outputs (off by default) ------------------------------------------------
     def _init_ros2_control(self):

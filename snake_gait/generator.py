@@ -58,6 +58,9 @@ GYRO_STILL_MAX_RAD_S = 0.2                # a gyro rate above this standing stil
 GYRO_BIAS_TOLERANCE_RAD_S = 5e-4          # a bias window's halves must agree within this
 GYRO_START_WAIT_WINDOWS = 4               # at start, wait at most this many windows for it
 IMU_STALE_S = 0.25                        # no head IMU sample for this long: stale
+# A yaw rate beyond this is no measurement: MEMS gyros end at +-2000..4000 deg/s (35-70
+# rad/s; the BNO055 and MPU-6050 datasheets give +-2000 deg/s full scale).
+MAX_YAW_RATE_RAD_S = 100.0
 _NO_SAMPLES: tuple[HeadSensors, ...] = ()
 Events = list[tuple[str, str]]     # (level 'info' or 'warning', text)
 # (alpha rate rad/s, gamma rates rad/s per yaw joint)
@@ -94,7 +97,7 @@ def _shape_key(p: GaitParams) -> tuple[typing.Any, ...]:
              p.third_k, p.third_h,
              p.correction_table,
              p.feedback_learning_rate, p.feedback_harmonics, p.feedback_lag_s,
-             p.feedback_max_rad))
+             min(p.feedback_max_rad, p.joint_limit_rad)))
 
 
 class _Shape:
@@ -522,6 +525,17 @@ class GaitGenerator:
         pos, vel, eta, g, h, cat_w = self._blend(omega, alpha, gammas, rates, dt, samples,
                                                  flags)
 
+        # No non-finite target leaves the generator, and none becomes the slew limit's
+        # reference: such a joint holds where it is (its velocity 0), and says so.
+        if not (np.isfinite(pos).all() and np.isfinite(vel).all()):
+            bad = ~np.isfinite(pos)
+            if bad.any():
+                events.append(('warning', 'non-finite target of '
+                               + ', '.join(n for n, b in zip(self.names, bad) if b)
+                               + ': held where it was'))
+            held = self._last_pos if self._last_pos is not None else np.zeros_like(pos)
+            pos = np.where(bad, held, pos)
+            vel = np.where(bad | ~np.isfinite(vel), 0.0, vel)
         # Clamp first, then limit the step: a lowered joint limit is reached at the servo's
         # speed, never in one tick.
         if np.abs(pos).max() > lim:
@@ -558,6 +572,10 @@ class GaitGenerator:
                     and math.isfinite(age)):
                 events.append(('warning', f'head IMU sample ignored: not finite (yaw {yaw!r}, '
                                           f'yaw rate {rate!r}, age {age!r})'))
+                continue
+            if abs(rate) > MAX_YAW_RATE_RAD_S:
+                events.append(('warning', f'head IMU sample ignored: yaw rate {rate!r} rad/s '
+                                          f'is beyond any gyro (+-{MAX_YAW_RATE_RAD_S:g})'))
                 continue
             if age < 0.0:
                 s = HeadSensors(yaw, rate, 0.0)

@@ -19,17 +19,24 @@ This module imports rclpy; the pure cores never import it. check_params_file is 
 """
 
 import difflib
+import math
+import os
 import re
 import signal
 import sys
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import ParameterType, SetParametersResult
 import rclpy
-from rclpy.exceptions import ParameterException
+import rclpy.clock
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
+from rclpy.validate_node_name import validate_node_name
+from rclpy.validate_topic_name import validate_topic_name
 from snake_gait.fields import deprecated_message, describe, param_name, specs
 import yaml
 
@@ -112,10 +119,17 @@ class FieldParameters:
                                            + (f' ({a.note})' if a.note else '')),
                                        ignore_override=True)
 
-    def values(self, cls):
-        """Return {field name: current parameter value} for the fields of cls."""
-        return {f.name: self._node.get_parameter(param_name(f)).value for f, _ in specs(cls)
-                if self._node.has_parameter(param_name(f))}
+    def values(self, cls, given=None):
+        """
+        Return {field name: parameter value} for the fields of cls.
+
+        given: {parameter name: value} of a candidate set, in place of the current values.
+        """
+        given = given or {}
+        node = self._node
+        return {f.name: given[param_name(f)] if param_name(f) in given
+                else node.get_parameter(param_name(f)).value
+                for f, _ in specs(cls) if node.has_parameter(param_name(f))}
 
     def pre_set(self, params):
         """Map old names in a set request to the new ones (and mirror new ones to old)."""
@@ -138,6 +152,199 @@ class FieldParameters:
             return
         self._warned.add(old)
         self._node.get_logger().warning(deprecated_message(old, new, alias, 'parameter '))
+
+
+class ParameterFlow:
+    """
+    The one parameter-set flow of every snake_robot node: check the candidate, then apply.
+
+    A set request (a list of parameters, from `ros2 param set`, a params file or the
+    SetParameters service) is first mapped (old names, the node's pre hook), then checked by
+    build(candidate): candidate is {parameter name: value} of every parameter with the set's
+    values in place, and build returns the node's settings built from it, raising for
+    anything wrong (a ValueError naming the parameter; every value that names a file, a
+    topic or a node is checked there too: check_topic, check_node, check_file). A set that
+    build refuses is refused with its reason (one line) and the node keeps the old values.
+    An accepted one is applied by apply(settings, names): an exception there cannot kill the
+    node either; it is logged as one error line.
+    """
+
+    def __init__(self, node, fields, build, apply, pre=None):
+        """Hook build and apply into node's parameter callbacks; fields: its FieldParameters."""
+        self._node = node
+        self._build = build
+        self._apply = apply
+        self._pending = None
+        node.add_pre_set_parameters_callback(
+            lambda params: (pre or list)(fields.pre_set(params)))
+        node.add_on_set_parameters_callback(self._check)
+        node.add_post_set_parameters_callback(self._post)
+
+    def candidate(self, params=()):
+        """Return {parameter name: value} of every parameter, params' values in place."""
+        node = self._node
+        values = {name: p.value for name, p in node._parameters.items()}
+        values.update({p.name: p.value for p in params})
+        return values
+
+    def _check(self, params):
+        for p in params:
+            if p.type_ == ParameterType.PARAMETER_NOT_SET:
+                return SetParametersResult(successful=False,
+                                           reason=f'{p.name} cannot be unset')
+        try:
+            self._pending = self._build(self.candidate(params))
+        except Exception as e:  # noqa: B902 - any problem refuses the set, with its reason
+            self._pending = None
+            return SetParametersResult(successful=False, reason=one_line(e))
+        return SetParametersResult(successful=True)
+
+    def _post(self, params):
+        settings, self._pending = self._pending, None
+        try:
+            self._apply(settings, {p.name for p in params})
+        except Exception as e:  # noqa: B902 - an accepted set never kills the node
+            names = ', '.join(sorted(p.name for p in params))
+            self._node.get_logger().error(f'parameters {names} set but not applied: '
+                                          f'{one_line(e)}')
+
+
+class OutputCheck:
+    """
+    The check every output passes at a node's boundary: a non-finite value is never sent.
+
+    finite(topic, names, *arrays) returns True when every value is finite; otherwise the
+    message is dropped by the caller, and one warning per topic and period_s says what was
+    dropped (the first non-finite fields) and how many messages were since the last one.
+    """
+
+    def __init__(self, node, period_s=5.0):
+        """Report through node's logger, at most once per topic every period_s (steady)."""
+        self._node = node
+        self._period_ns = int(period_s * 1e9)
+        self._clock = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
+        self._last = {}
+        self.dropped = {}       # topic -> messages dropped
+
+    def finite(self, topic, names, *arrays):
+        """Return True if every value of arrays is finite; else count and report the drop."""
+        bad = []
+        for values in arrays:
+            for i, v in enumerate(values):
+                if not math.isfinite(v):
+                    bad.append(f'{names[i] if i < len(names) else i} = {v!r}')
+        if not bad:
+            return True
+        self.dropped[topic] = self.dropped.get(topic, 0) + 1
+        now = self._clock.now().nanoseconds
+        last = self._last.get(topic)
+        if last is None or now - last >= self._period_ns:
+            self._last[topic] = now
+            self._node.get_logger().warning(
+                f'{topic} not published: non-finite {", ".join(bad[:3])}'
+                f'{" ..." if len(bad) > 3 else ""} ({self.dropped[topic]} dropped so far)')
+        return False
+
+
+def one_line(error):
+    """Return an exception's message as one line (rclpy's name errors are three)."""
+    if isinstance(error, NameValidationException):
+        text = str(error).splitlines()[0].rstrip(':')
+    else:
+        text = ' '.join(str(error).split())
+    if not text:
+        text = type(error).__name__
+    return text
+
+
+def check_topic(node, name, value, allow_empty=True):
+    """
+    Return value if it is a valid topic name for node, else raise ValueError naming name.
+
+    rclpy's own validators: the name as given (relative, ~ and {node} allowed), then its
+    expansion and remapping in node's namespace as a full name.
+    """
+    if not isinstance(value, str):
+        raise ValueError(f'{name} = {value!r} is not allowed: it must be a topic name')
+    if allow_empty and not value.strip():
+        return value
+    try:
+        validate_topic_name(value.strip())
+        validate_full_topic_name(node.resolve_topic_name(value.strip()))
+    except (NameValidationException, RCLError, ValueError) as e:
+        raise ValueError(f'{name} = {value!r} is not a valid topic name: {one_line(e)}'
+                         ) from None
+    return value
+
+
+def check_node(name, value):
+    """
+    Return value if it names a node ('gait_node', 'ns/gait_node', '/ns/gait_node'), else raise.
+
+    The last part must be a valid node name, the whole a valid service prefix (its
+    parameter services are called through it).
+    """
+    if not isinstance(value, str) or not value.strip('/'):
+        raise ValueError(f'{name} = {value!r} is not allowed: it must be a node name')
+    try:
+        validate_node_name(value.rstrip('/').rsplit('/', 1)[-1])
+        validate_topic_name(value.rstrip('/') + '/get_parameters', is_service=True)
+    except (NameValidationException, RCLError) as e:
+        raise ValueError(f'{name} = {value!r} is not a valid node name: {one_line(e)}'
+                         ) from None
+    return value
+
+
+def check_file(name, path, parse=None, yaml_file=True):
+    """
+    Return what parse(path) returns once path is a readable file (UTF-8 YAML if yaml_file).
+
+    Every problem (no such file, a directory, not UTF-8, a YAML error, parse's own
+    ValueError) is one ValueError naming the parameter and the file. path '' is not
+    checked (None is returned): the packaged default is used.
+    """
+    if not isinstance(path, str):
+        raise ValueError(f'{name} = {path!r} is not allowed: it must be a file name')
+    if not path:
+        return None
+    problem = check_text_file(path, yaml_file)
+    if problem:
+        raise ValueError(f'{name} = {path!r}: {problem}')
+    if parse is None:
+        return None
+    try:
+        return parse(path)
+    except ValueError as e:
+        text = one_line(e)
+        raise ValueError(text if path in text else f'{name} = {path!r}: {text}') from None
+    except (OSError, UnicodeError, yaml.YAMLError, TypeError, KeyError) as e:
+        raise ValueError(f'{name} = {path!r}: {one_line(e)}') from None
+
+
+def check_text_file(path, yaml_file=True):
+    """Return None if path is a readable UTF-8 (YAML) file, else what is wrong (one line)."""
+    try:
+        with open(os.path.expanduser(path), 'rb') as f:
+            data = f.read()
+    except FileNotFoundError:
+        return 'no such file'
+    except IsADirectoryError:
+        return 'is a directory, not a file'
+    except OSError as e:
+        return f'cannot read it ({e.strerror or e})'
+    try:
+        text = data.decode('utf-8')
+    except UnicodeDecodeError as e:
+        return f'not a UTF-8 text file (byte {e.start}: {data[e.start:e.start + 1]!r})'
+    if yaml_file:
+        try:
+            yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            mark = getattr(e, 'problem_mark', None)
+            where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+            problem = getattr(e, 'problem', None) or str(e).splitlines()[0]
+            return f'YAML syntax error{where}: {problem}'
+    return None
 
 
 def _convert(fn, value):
@@ -169,19 +376,8 @@ def check_params_file(path):
     Pure (no rclpy): what rcl would refuse later with a long RCLError, said in a line the
     user can act on (the path, and the line and column of a syntax error).
     """
-    try:
-        with open(path) as f:
-            text = f.read()
-    except OSError as e:
-        return f'params file {path}: cannot read it ({e.strerror or e})'
-    try:
-        yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, 'problem_mark', None)
-        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
-        problem = getattr(e, 'problem', None) or str(e).splitlines()[0]
-        return f'params file {path}: YAML syntax error{where}: {problem}'
-    return None
+    problem = check_text_file(path)
+    return f'params file {path}: {problem}' if problem else None
 
 
 def _rcl_error_line(error):
@@ -287,8 +483,9 @@ def run_node(make_node, name, args=None, failure='invalid parameters'):
         try:
             try:
                 node = make_node()
-            except (ValueError, ParameterException) as e:
-                rclpy.logging.get_logger(name).fatal(f'{failure}: {e}')
+            except (ValueError, ParameterException, NameValidationException, OSError,
+                    UnicodeError, yaml.YAMLError) as e:
+                rclpy.logging.get_logger(name).fatal(f'{failure}: {one_line(e)}')
                 return 1
             warn_unknown_parameters(node)
             executor.add_node(node)

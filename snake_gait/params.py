@@ -133,7 +133,7 @@ class GaitParams:
                                   'waves', 0.0, dep('(n_segments - 1) / 2', 31.5),
                                   low_open=True)
     caterpillar_offset: float = field(0.0, 'caterpillar gait: offset d0/d of the first joint, '
-                                      'in joints', '')
+                                      'in joints', 'joints', -64.0, 64.0)
     sidewinding_phase_offset_rad: float = field(
         math.pi / 2.0, 'sidewinding and turn_in_place: phase lead of the pitch wave over the '
         'yaw wave; its sign sets the side (the sense of rotation)', 'rad', -math.pi, math.pi)
@@ -152,7 +152,8 @@ class GaitParams:
                                   'motion in the plant model (servo, command path)', 's', 0.0,
                                   0.5)
     feedback_max_rad: float = field(0.35, 'feedback correction: largest learned amplitude on '
-                                    'joint 1', 'rad', 0.0, ref('joint_limit_rad', math.pi))
+                                    'joint 1', 'rad', 0.0, math.pi,
+                                    note='at most joint_limit_rad is used')
     gyro_bias_window_s: float = field(1.0, 'head gyro bias: standing still this long estimates '
                                       'it (the gait waits for it at start with a gyro-only '
                                       'IMU)', 's', 0.1, 60.0)

@@ -37,6 +37,7 @@ from snake_gait.fields import field
 from snake_gait.fields import ref
 from snake_gait.fields import validate
 from snake_gait.gaits import gait_names
+from snake_gait.params import OMEGA_MAX_RAD_S
 
 # The values gait_node accepts for its `gait` and `head_correction` parameters (the gaits:
 # every gait registered in snake_gait.gaits).
@@ -47,6 +48,9 @@ HEAD_CORRECTION_MODES = ('off', 'fixed', 'kinematic', 'tuned', 'feedback')
 UNUSED = -1
 # No game pad has more: a bigger Joy message is refused by its size before it is read.
 MAX_JOY_ENTRIES = 256
+
+# Omega at full stick: at most what gait_node accepts (it clamps |omega| to this), rad/s.
+SCALE_OMEGA_MAX = OMEGA_MAX_RAD_S
 
 # A d-pad axis (or a stick used as one) counts as pushed beyond this fraction of full travel.
 AXIS_PRESS_THRESHOLD = 0.5
@@ -82,13 +86,15 @@ class TeleopParams:
     axis_omega: int = field(1, 'index in Joy.axes of the stick for omega (stick up = '
                             'positive)', '', UNUSED, 63)
     scale_omega_rad_s: float = field(2.5, 'omega at full stick (negative inverts the stick)',
-                                     'rad/s', aliases=('scale_omega',))
+                                     'rad/s', -SCALE_OMEGA_MAX, SCALE_OMEGA_MAX,
+                                     aliases=('scale_omega',))
     scale_omega_turbo_rad_s: float = field(3.927, 'omega at full stick with the turbo button '
-                                           'held', 'rad/s', aliases=('scale_omega_turbo',))
+                                           'held', 'rad/s', -SCALE_OMEGA_MAX, SCALE_OMEGA_MAX,
+                                           aliases=('scale_omega_turbo',))
     axis_gamma: int = field(3, 'index in Joy.axes of the stick for gamma (stick left = '
                             'positive = turn left)', '', UNUSED, 63, note='-1 = none')
     scale_gamma_rad: float = field(0.3, 'gamma at full stick (negative inverts the stick)',
-                                   'rad', aliases=('scale_gamma',))
+                                   'rad', -math.pi, math.pi, aliases=('scale_gamma',))
     alpha_initial_rad: float = field(0.5236, 'alpha sent at start-up', 'rad',
                                      ref('alpha_min_rad', 0.0), ref('alpha_max_rad', math.pi),
                                      read_only=True, aliases=('alpha_initial',))

@@ -23,7 +23,6 @@ callback. Parameters and behaviour: docs/teleop.md.
 import dataclasses
 
 from rcl_interfaces.msg import ParameterType
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -34,7 +33,7 @@ from sensor_msgs.msg import Joy
 
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.node_settings import TeleopNodeSettings
-from snake_gait.node_support import FieldParameters
+from snake_gait.node_support import check_node, FieldParameters, ParameterFlow
 from snake_gait.node_support import run_node
 from snake_gait.teleop import Command
 from snake_gait.teleop import next_in_cycle
@@ -67,7 +66,7 @@ class TeleopNode(Node):
         self._pending = {}
         self._queued = {}
 
-        gait_node = self.get_parameter('gait_node').value
+        gait_node = check_node('gait_node', self.get_parameter('gait_node').value)
         self._gait_node_name = gait_node
         self._param_client = AsyncParameterClient(self, gait_node)
         self._publisher = self.create_publisher(JointState, 'gait/command', 10)
@@ -76,9 +75,7 @@ class TeleopNode(Node):
                                                       10)
         self._timer = self.create_timer(1.0 / params.publish_rate_hz,
                                         guard.wrap(self._on_tick, 'tick'))
-        self.add_pre_set_parameters_callback(self._fields.pre_set)
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        ParameterFlow(self, self._fields, self._candidate, self._apply_parameters)
         self.get_logger().info(
             f'teleop ready: deadman button {params.enable_button} '
             f'(required: {params.require_enable_button}), omega axis {params.axis_omega} '
@@ -88,9 +85,8 @@ class TeleopNode(Node):
 
     # -- parameters -------------------------------------------------------------------------
 
-    def _candidate(self, changes):
-        values = self._fields.values(TeleopParams)
-        values.update({p.name: p.value for p in changes if p.name in values})
+    def _candidate(self, values):
+        values = self._fields.values(TeleopParams, values)
         # alpha_initial_rad only matters at start-up: a live change of the alpha limits must
         # not be refused because of it.
         values['alpha_initial_rad'] = min(
@@ -98,16 +94,9 @@ class TeleopNode(Node):
             max(values['alpha_min_rad'], values['alpha_max_rad']))
         return TeleopParams.from_dict(values)
 
-    def _check_parameters(self, changes):
-        try:
-            self._candidate(changes)
-        except ValueError as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        return SetParametersResult(successful=True)
-
-    def _apply_parameters(self, changes):
-        if any(p.name in _PARAM_NAMES for p in changes):
-            self._core.set_params(self._candidate([]))
+    def _apply_parameters(self, params, names):
+        if names & set(_PARAM_NAMES):
+            self._core.set_params(params)
 
     # -- callbacks --------------------------------------------------------------------------
 

@@ -106,6 +106,10 @@ class Detection:
 NOT_FOUND = Detection(False)
 
 
+K_FOCAL_RANGE_PX = (1e-3, 1e8)      # fx, fy of any camera, px
+K_OFFSET_MAX_PX = 1e8               # |skew|, |cx|, |cy|, px
+
+
 def camera_matrix(k):
     """
     Return K as a 3x3 float array from 9 values (CameraInfo.k, row-major) or a 3x3 array.
@@ -122,6 +126,14 @@ def camera_matrix(k):
         raise ValueError(f'k = {m.ravel().tolist()} is not allowed: it must be finite with '
                          'fx = k[0] > 0, fy = k[4] > 0 and last row (0, 0, 1) (an all-zero '
                          'k means the camera is not calibrated)')
+    # Finite is not enough: fx = 1e-300 makes every ray overflow. No camera has a focal
+    # length or principal point outside these (px), so the arithmetic on them stays finite.
+    f_lo, f_hi = K_FOCAL_RANGE_PX
+    if not (f_lo <= m[0, 0] <= f_hi and f_lo <= m[1, 1] <= f_hi) or \
+            np.abs(m[:2, 1:]).max() > K_OFFSET_MAX_PX:
+        raise ValueError(f'k = {m.ravel().tolist()} is not allowed: fx = k[0] and fy = k[4] '
+                         f'must be in [{f_lo:g}, {f_hi:g}] px and |k[1]|, |k[2]|, |k[5]| at '
+                         f'most {K_OFFSET_MAX_PX:g} px')
     return m
 
 

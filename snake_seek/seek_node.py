@@ -34,14 +34,13 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from snake_gait.callback_guard import CallbackGuard
-from snake_gait.node_support import FieldParameters, run_node
+from snake_gait.node_support import FieldParameters, ParameterFlow, run_node
 from snake_seek.behaviour import SeekBehaviour, SeekParams
 from snake_seek.detector import Detection
 from snake_seek.node_settings import SeekNodeSettings
@@ -88,8 +87,7 @@ class SeekNode(Node):
         self._stop_due = False
         self._state = None
         self._sent = collections.deque(maxlen=64)    # _own_key of our own gait/command
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        ParameterFlow(self, self._fields, self._check_settings, self._apply_parameters)
 
         guard = self._guard = CallbackGuard(self.get_logger())
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -125,17 +123,13 @@ class SeekNode(Node):
         values.update({k: v for k, v in changes.items() if k in values})
         return SeekParams(**values)
 
-    def _check_parameters(self, changes):
-        try:
-            self._seek_params({p.name: p.value for p in changes})
-        except (TypeError, ValueError) as e:
-            return SetParametersResult(successful=False, reason=str(e))
-        return SetParametersResult(successful=True)
+    def _check_settings(self, values):
+        SeekNodeSettings(**self._fields.values(SeekNodeSettings, values))
+        return SeekParams(**self._fields.values(SeekParams, values))
 
-    def _apply_parameters(self, changes):
-        names = {p.name for p in changes}
+    def _apply_parameters(self, params, names):
         if names & {f.name for f in dataclasses.fields(SeekParams)}:
-            self._core.set_params(self._seek_params({}))
+            self._core.set_params(params)
         if 'target_timeout_s' in names:
             self._timeout_s = self.get_parameter('target_timeout_s').value
         if 'enabled' in names:

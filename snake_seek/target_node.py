@@ -37,7 +37,8 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
 from snake_gait.callback_guard import CallbackGuard
-from snake_gait.node_support import FieldParameters, run_node
+from snake_gait.node_support import check_file, FieldParameters, OutputCheck
+from snake_gait.node_support import ParameterFlow, run_node
 from snake_gait.resources import resolve
 from snake_seek.detector import camera_matrix, draw_detection, KINDS, load_detector
 from snake_seek.detector import make_detector
@@ -68,10 +69,8 @@ def make_target_detector(kind, config_path):
     if not config_path and kind not in DEFAULT_CONFIG:
         return make_detector(kind)
     path = resolve(config_path, DEFAULT_CONFIG.get(kind, ''))
-    try:
-        det = load_detector(path)
-    except FileNotFoundError:
-        raise ValueError(f'detector_config = {path!r}: no such file') from None
+    # One line naming the file for a directory, a non-UTF-8 file or a YAML error too.
+    det = check_file('detector_config', path, load_detector)
     if det.kind != kind:
         raise ValueError(f'detector_config = {path!r} configures a {det.kind!r} target but '
                          f"kind = {kind!r} (set 'kind: {kind}' in the file, or kind:={det.kind})")
@@ -85,7 +84,11 @@ class TargetNode(Node):
         """Declare parameters, build the detector (ValueError names a bad one), wire topics."""
         super().__init__('target_node', **kwargs)
         # Declared from the field metadata (snake_seek.node_settings, snake_gait.fields).
-        FieldParameters(self).declare(TargetNodeSettings)
+        fields = FieldParameters(self)
+        fields.declare(TargetNodeSettings)
+        ParameterFlow(self, fields, lambda values: TargetNodeSettings(
+            **fields.values(TargetNodeSettings, values)), lambda _settings, _names: None)
+        self._outputs = OutputCheck(self)
         kind = self.get_parameter('kind').value
         config = self.get_parameter('detector_config').value
         try:
@@ -190,7 +193,8 @@ class TargetNode(Node):
             out.header = msg.header
             out.point.x, out.point.y, out.point.z = (
                 float(v) for v in detection.point_optical_m())
-            self._pub_target.publish(out)
+            if self._outputs.finite('target', 'xyz', (out.point.x, out.point.y, out.point.z)):
+                self._pub_target.publish(out)
         if (self.get_parameter('publish_debug_image').value
                 and self._pub_debug.get_subscription_count() > 0):
             self._publish_debug(msg.header, draw_detection(image, detection), bgr)

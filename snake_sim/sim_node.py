@@ -34,7 +34,6 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -46,7 +45,7 @@ from snake_gait import quaternion
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_joint_targets
-from snake_gait.node_support import FieldParameters, run_node
+from snake_gait.node_support import FieldParameters, ParameterFlow, run_node
 from snake_sim.evaluation.episode import SeriesRecorder
 from snake_sim.evaluation.report import write_json
 from snake_sim.physics.params import SimNodeSettings, SimParams
@@ -102,9 +101,7 @@ class SimNode(Node):
         if self._lockstep and not self._publish_clock:
             raise ValueError('lockstep = true needs publish_clock = true (the simulation '
                              'owns time)')
-        self.add_pre_set_parameters_callback(self._fields.pre_set)
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        ParameterFlow(self, self._fields, self._check_settings, self._apply_parameters)
 
         self.sim = SnakeSim(self.sim_params, gui=self.get_parameter('gui').value)
         self._names = list(self.sim.joint_names)
@@ -197,26 +194,19 @@ class SimNode(Node):
         self._state_dt = 1.0 / g('state_rate_hz').value
         self._diag_rate = g('diagnostics_rate_hz').value
 
-    def _apply_parameters(self, params):
+    def _apply_parameters(self, _settings, names):
         self._read_live_params()
-        if any(p.name == 'diagnostics_rate_hz' for p in params):
+        if 'diagnostics_rate_hz' in names:
             self._diag_timer.cancel()
             self.destroy_timer(self._diag_timer)
             self._diag_timer = self.create_timer(1.0 / self._diag_rate, self._diag_guarded,
                                                  clock=self._wall)
 
-    def _validate_parameters(self, params):
-        for p in params:
-            if p.name == 'publish_clock' and not p.value and self._lockstep:
-                return SetParametersResult(successful=False,
-                                           reason='publish_clock must stay true in lockstep')
-        values = self._fields.values(SimNodeSettings)
-        values.update({p.name: p.value for p in params if p.name in values})
-        try:
-            SimNodeSettings(**values)
-        except ValueError as e:
-            return SetParametersResult(successful=False, reason=str(e))
-        return SetParametersResult(successful=True)
+    def _check_settings(self, values):
+        settings = SimNodeSettings(**self._fields.values(SimNodeSettings, values))
+        if self._lockstep and not settings.publish_clock:
+            raise ValueError('publish_clock must stay true in lockstep')
+        return settings
 
     # Input ------------------------------------------------------------------------------
     def _now_s(self):
