@@ -47,7 +47,8 @@ from snake_driver.protocols import maestro_error_text, make_protocol
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import CommandWatchdog, JointCommandRejected, parse_joint_targets
 from snake_gait.joints import joint_names
-from snake_gait.node_support import FieldParameters, ParameterFlow, run_node
+from snake_gait.node_support import FieldParameters, guard_lifecycle_transitions
+from snake_gait.node_support import ParameterFlow, run_node
 
 
 class ConfigError(ValueError):
@@ -60,6 +61,7 @@ class DriverNode(LifecycleNode):
     def __init__(self, **kwargs):
         """Declare parameters; with autostart configure and activate (ConfigError if bad)."""
         super().__init__('driver_node', **kwargs)
+        guard_lifecycle_transitions(self)    # an invalid transition is refused, not fatal
         self._link = None
         self._active = False
         self._config_error = ''

@@ -246,6 +246,47 @@ class OutputCheck:
         return False
 
 
+def guard_lifecycle_transitions(node):
+    """
+    Make a lifecycle node refuse an invalid ChangeState request instead of dying of it.
+
+    rclpy's change_state service raises RCLError for a transition that is not valid from
+    the current state (`{transition: {id: 3}}` while active), which ends the node's spin.
+    The request is checked against the current state's transitions first: an invalid one
+    is answered success = false with one warning naming it and the valid ones, and the
+    node stays where it is.
+    """
+    service = getattr(node, '_service_change_state', None)
+    if service is None:
+        return
+    inner = service.callback
+    machine = node._state_machine
+
+    def change_state(request, response):
+        available = {t[0]: t[1] for t in machine.available_transitions}
+        tid = request.transition.id
+        if request.transition.label:
+            try:
+                tid = machine.get_transition_by_label(request.transition.label)
+            except RCLError:
+                tid = None
+        if tid not in available:
+            state = machine.current_state[1]
+            asked = request.transition.label or tid
+            node.get_logger().warning(
+                f'lifecycle transition {asked!r} refused: not valid from state {state!r} '
+                '(valid: ' + ', '.join(f'{i} {n}' for i, n in sorted(available.items())) + ')')
+            response.success = False
+            return response
+        try:
+            return inner(request, response)
+        except RCLError as e:
+            node.get_logger().warning(f'lifecycle transition {tid} refused: {one_line(e)}')
+            response.success = False
+            return response
+    service.callback = change_state
+
+
 def one_line(error):
     """Return an exception's message as one line (rclpy's name errors are three)."""
     if isinstance(error, NameValidationException):
@@ -327,9 +368,9 @@ def check_text_file(path, yaml_file=True):
         with open(os.path.expanduser(path), 'rb') as f:
             data = f.read()
     except FileNotFoundError:
-        return 'no such file'
+        return 'cannot read it: no such file'
     except IsADirectoryError:
-        return 'is a directory, not a file'
+        return 'cannot read it: a directory, not a file'
     except OSError as e:
         return f'cannot read it ({e.strerror or e})'
     try:
