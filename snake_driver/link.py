@@ -354,7 +354,12 @@ class ServoLink:
                 self._last_error = error
 
     def _run(self) -> None:
+        # Reconnects back off (doubling from min_backoff_s to max_backoff_s) after a failed
+        # open and after a loss: a line that comes up and is lost again at once (an echoing
+        # line, a controller that resets) is retried ever more slowly, not 3 times a second.
+        # Only a link that stayed up for max_backoff_s starts again from min_backoff_s.
         backoff = self.config.min_backoff_s
+        up_since: float | None = None
         while not self._stop.is_set():
             if self._ser is None:
                 if self._shutdown_release is not None:
@@ -365,17 +370,23 @@ class ServoLink:
                     self._stop.wait(backoff)
                     backoff = min(2.0 * backoff, self.config.max_backoff_s)
                     continue
-                backoff = self.config.min_backoff_s
+                up_since = self._clock()
             try:
                 if self._step():
                     break
             except (OSError, _Lost, ValueError) as e:
                 # OSError covers serial.SerialException (EIO when a USB adapter goes away).
                 self._count('errors')
+                if up_since is not None and \
+                        self._clock() - up_since >= self.config.max_backoff_s:
+                    backoff = self.config.min_backoff_s
+                up_since = None
                 msg = f'link lost: {e}'
                 self._set_state('down', msg)
-                self._event('error', f'{msg}; reconnecting')
+                self._event('error', f'{msg}; reconnecting in {backoff:g} s')
                 self._close()
+                self._stop.wait(backoff)
+                backoff = min(2.0 * backoff, self.config.max_backoff_s)
         self._close()
         self._finished.set()
 
@@ -517,8 +528,13 @@ class ServoLink:
         deadline = self._clock() + self.config.reply_timeout_s + line_time_s(
             len(query.request) + query.reply_len, self.config.baud, self.config.bits_per_byte)
         buf = b''
+        echoed = False
         while self._clock() < deadline and not self._stop.is_set():
             buf += self._read_available()
+            if self._is_echo(query, buf):
+                echoed = True
+                self._count('echoes')
+                buf = buf[len(query.request):]
             done = self._complete(query, buf)
             if done is not None:
                 try:
@@ -527,7 +543,22 @@ class ServoLink:
                     raise _Lost(f'{e}: bytes that are not a {self.protocol.name} reply (check '
                                 'the protocol and the baud rate)') from None
             self._stop.wait(0.001)
+        if echoed:
+            raise _Lost(f'the line echoes what it is sent ({query.what} came back as sent) '
+                        'and nothing answers: a loopback or a terminal, not the controller')
         return None
+
+    @staticmethod
+    def _is_echo(query: Query, buf: bytes) -> bool:
+        """
+        Return True if buf starts with an echo of query's request: an echo is not a reply.
+
+        Text queries (with a terminator), and binary ones whose request differs in length
+        from the reply (a binary reply of the same length may equal its request by chance).
+        """
+        req = query.request
+        return bool(req) and buf.startswith(req) and (
+            bool(query.terminator) or len(req) != query.reply_len)
 
     @staticmethod
     def _complete(query: Query, buf: bytes) -> bytes | None:
@@ -639,6 +670,9 @@ class ServoLink:
             return
         query, sent_t, buf = self._pending
         buf += data
+        if self._is_echo(query, buf):     # an echo is not a reply: wait for the reply
+            self._count('echoes')
+            buf = buf[len(query.request):]
         reply = self._complete(query, buf)
         if reply is not None:
             self._pending = None

@@ -357,7 +357,8 @@ def check_file(name, path, parse=None, yaml_file=True):
         return parse(path)
     except ValueError as e:
         text = one_line(e)
-        raise ValueError(text if path in text else f'{name} = {path!r}: {text}') from None
+        raise ValueError(f'{name}: {text}' if path in text else f'{name} = {path!r}: {text}'
+                         ) from None
     except (OSError, UnicodeError, yaml.YAMLError, TypeError, KeyError) as e:
         raise ValueError(f'{name} = {path!r}: {one_line(e)}') from None
 

@@ -273,6 +273,12 @@ class SimNode(Node):
         values = dict(zip(msg.name, msg.position))
         if not all(k in values for k in ('phase', 'omega', 'alpha')):
             return
+        bad = [k for k in ('phase', 'omega', 'alpha') if not math.isfinite(values[k])]
+        if bad:   # one NaN phase made the whole report.json unwritable
+            self.get_logger().warning(
+                f'gait/state ignored for the report: {", ".join(bad)} not finite',
+                throttle_duration_sec=5.0)
+            return
         t = (msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 if self._publish_clock
              else self.sim.time_s)
         if self._gait_reports and t < self._gait_reports[-1][0]:
