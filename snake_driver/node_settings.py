@@ -60,7 +60,8 @@ class DriverSettings:
                                  1000.0, read_only=True)
     command_timeout_s: float = field(0.5, 'no joint_commands for this long means the '
                                      'commander is gone (then on_timeout applies)', 's', 0.0,
-                                     3600.0, note='0.0 disables', min_on=0.01,
+                                     3600.0, note='0.0 disables, else at least 0.01 s',
+                                     min_on=0.01,
                                      aliases=('command_timeout',))
     on_timeout: str = field('hold', 'on a command timeout: hold (keep the last targets) or '
                             'neutral (ease to neutral at ease_speed_rad_s)', choices=ON_TIMEOUT)

@@ -120,10 +120,42 @@ def renamed_flags(argv, renames, prog):
     return out
 
 
+def joined_values(parser, argv):
+    """
+    Return argv with `--opt -inf` written `--opt=-inf` where --opt takes one value.
+
+    argparse reads a token that starts with '-' as an option unless it looks like a plain
+    negative number: `--omega -inf` and `--start-offset-s -1e308` were "expected one
+    argument". A token that parses as a float is the option's value.
+    """
+    out = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg == '--':
+            out.extend(argv[i:])
+            break
+        action = parser._option_string_actions.get(arg)
+        if action is not None and action.nargs is None and action.option_strings and \
+                i + 1 < len(argv) and argv[i + 1].startswith('-') and \
+                getattr(action, 'const', None) is None and action.type is not None:
+            try:
+                float(argv[i + 1])
+            except ValueError:
+                pass
+            else:
+                out.append(f'{arg}={argv[i + 1]}')
+                i += 2
+                continue
+        out.append(arg)
+        i += 1
+    return out
+
+
 def parse_args(parser, argv, renames):
     """Return parser.parse_args of argv (sys.argv[1:] if None) with old flags renamed."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    return parser.parse_args(renamed_flags(argv, renames, parser.prog))
+    return parser.parse_args(joined_values(parser, renamed_flags(argv, renames, parser.prog)))
 
 
 def in_degrees(error, options):

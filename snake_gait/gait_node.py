@@ -35,13 +35,13 @@ from sensor_msgs.msg import Imu, JointState
 
 from snake_gait import generator as gen_mod
 from snake_gait import quaternion
+from snake_gait.adaptive import TunedCorrection
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import CommandWatchdog, default_cmd_vel_gains
 from snake_gait.commands import parse_gait_command, twist_to_command
 from snake_gait.corrections import HeadSensors
 from snake_gait.fields import aliases
 from snake_gait.node_settings import GaitNodeSettings
-from snake_gait.adaptive import TunedCorrection
 from snake_gait.node_support import check_file, check_topic, FieldParameters, OutputCheck
 from snake_gait.node_support import ParameterFlow, run_node
 from snake_gait.params import GaitParams

@@ -31,7 +31,7 @@ class GaitNodeSettings:
     rate_hz: float = field(50.0, 'joint_commands publish rate', 'Hz', 1.0, 1000.0)
     command_timeout_s: float = field(
         0.5, 'stop (omega ramps to 0) when neither gait/command nor cmd_vel arrived for this '
-        'long', 's', 0.0, 3600.0, note='0.0 disables',
+        'long', 's', 0.0, 3600.0, note='0.0 disables, else at least 0.01 s',
         min_on=0.01, aliases=('command_timeout',))
     spacing_m: float = field(0.11, 'joint spacing (segment pitch): with n_segments it sizes '
                              'the derived cmd_vel gains', 'm', 0.01, 10.0, read_only=True)

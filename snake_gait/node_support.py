@@ -170,7 +170,7 @@ class ParameterFlow:
     """
 
     def __init__(self, node, fields, build, apply, pre=None):
-        """Hook build and apply into node's parameter callbacks; fields: its FieldParameters."""
+        """Register build and apply as the parameter callbacks of node (fields: its fields)."""
         self._node = node
         self._build = build
         self._apply = apply

@@ -97,7 +97,8 @@ class GaitParams:
     kn: float = field(1.0, 'number of body waves along the snake (beta = 2 pi kn / n_segments)',
                       'waves', 1e-3, dep('n_segments / 2', 32.0))
     beta: float = field(0.0, 'phase step between neighbouring joints', 'rad', 0.0, math.pi,
-                        note='0.0 = derive from kn', min_on=1e-3)
+                        note='0.0 = derive from kn, else at least 0.001',
+                        min_on=1e-3)
     gamma: float = field(0.0, 'joint bias; positive turns left', 'rad',
                          dep('-joint_limit_rad', -math.pi), ref('joint_limit_rad', math.pi))
     head_correction: str = field('off', 'head correction mode: off, fixed, kinematic, tuned, '

@@ -89,7 +89,8 @@ def add_simulation_arguments(ap, duration_default=20.0,
     """Add snake-sim's simulation and camera options to ap."""
     from snake_sim.physics.params import GROUND_MODELS, SCENE_OBJECTS
     s = ap.add_argument_group('simulation')
-    s.add_argument('--duration-s', dest='duration', type=_positive(float),
+    # At most what an episode takes (snake_sim.evaluation.episode): a usage error, exit 2.
+    s.add_argument('--duration-s', dest='duration', type=_positive(float, 1e5, 's'),
                    default=duration_default,
                    help=duration_help)
     s.add_argument('--ground', choices=GROUND_MODELS, default=None,

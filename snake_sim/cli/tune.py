@@ -65,6 +65,16 @@ def _floats(text):
     return values
 
 
+def _grid(text):
+    """Parse a table axis: finite numbers, each magnitude once (the grid must increase)."""
+    values = _floats(text)
+    mags = sorted(abs(v) for v in values)
+    if any(b == a for a, b in zip(mags, mags[1:])):
+        raise argparse.ArgumentTypeError(f'{text!r}: a grid needs distinct values (each '
+                                         'magnitude once)')
+    return values
+
+
 def _sim_overrides(text):
     """Parse --sim 'spacing_m=0.12,segment_mass_kg=0.3' into a dict of SimParams fields."""
     from snake_sim.physics.params import SimParams
@@ -118,11 +128,11 @@ def build_parser():
     ap.add_argument('--jobs', type=int, default=0,
                     help='simulations in parallel (processes; default: all cores)')
     ap.add_argument('--table', action='store_true', help='tune a grid of alpha and omega')
-    ap.add_argument('--windings-deg', type=_floats, default=list(DEFAULT_WINDINGS_DEG),
+    ap.add_argument('--windings-deg', type=_grid, default=list(DEFAULT_WINDINGS_DEG),
                     help='winding angles a of the grid rows, deg (default 30,45,60)')
-    ap.add_argument('--alphas-deg', type=_floats, default=None,
+    ap.add_argument('--alphas-deg', type=_grid, default=None,
                     help='joint amplitudes of the grid rows, deg (instead of --windings-deg)')
-    ap.add_argument('--omegas', type=_floats, default=list(DEFAULT_OMEGAS), help='rad/s')
+    ap.add_argument('--omegas', type=_grid, default=list(DEFAULT_OMEGAS), help='rad/s')
     ap.add_argument('--third', action='store_true',
                     help='tune the third-harmonic term of every cell (with --table: in the '
                          'same command; alone: add it to the table in --out)')

@@ -139,7 +139,7 @@ class ParamProbe:
             f'{self.node.get_name()} did not answer set_parameters {_text(params)}'
         return future.result().results
 
-    def set(self, params):
+    def apply(self, params):
         """
         Set params in one request; assert each is refused with a reason or accepted.
 
@@ -190,7 +190,7 @@ class ParamProbe:
                     continue
                 if p.type_ == ParameterType.PARAMETER_NOT_SET:
                     continue
-                self.set([p])
+                self.apply([p])
 
     def report(self, label, start_s):
         self.ros.spin_for(0.2)
@@ -247,7 +247,7 @@ def run(ros, tmp_path, node, out, check_out, steady, label):
                 params.append(parameter(name, value))
             except (TypeError, ValueError):
                 return
-        probe.set(params)
+        probe.apply(params)
     one()
     probe.report(label, start)
     return probe

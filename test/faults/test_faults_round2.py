@@ -14,8 +14,9 @@
 
 
 """
-Issue 20's classes, one test each: live parameter sets, non-finite values that latch, the jump
-after an episode, an invalid lifecycle transition, an echoing serial line, ranges, a NaN phase.
+Issue 20's classes, one test each: parameter sets, latching non-finite values, lifecycle, echo.
+
+Also the jump after an episode of dropped targets, the missing ranges, a NaN phase.
 
 Real rclpy with a private Context (test/ros_harness.py) where a node is involved; the driver
 talks to an emulator (or an echoing device) on a real pty.

@@ -1,0 +1,118 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Start-up files and names (issue 20): one line naming the file or parameter, exit 1, no traceback.
+
+Each node runs as the process `ros2 run` starts (python -m); the CLI edge cases run the
+installed console scripts' main() in process (argparse's exit status).
+"""
+
+import subprocess
+import sys
+
+from node_process import node_env
+import pytest
+
+pytest.importorskip('rclpy')  # skip cleanly where rclpy is not installed
+
+NODES = {
+    'gait_node': 'snake_gait.gait_node',
+    'teleop_node': 'snake_gait.teleop_node',
+    'sim_node': 'snake_sim.sim_node',
+    'driver_node': 'snake_driver.driver_node',
+    'target_node': 'snake_seek.target_node',
+    'seek_node': 'snake_seek.seek_node',
+}
+
+
+def _run(module, *ros_args):
+    r = subprocess.run([sys.executable, '-m', module, '--ros-args', *ros_args],
+                       capture_output=True, text=True, timeout=60, env=node_env())
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines()
+             if ln.strip() and not ln.startswith('pybullet build time')]   # see the report
+    return r.returncode, lines, r.stdout + r.stderr
+
+
+@pytest.fixture(scope='module')
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp('startup')
+    (d / 'binary.yaml').write_bytes(b'\xff\xfe\x00\x01' + bytes(range(128, 256)))
+    (d / 'utf16.yaml').write_bytes('/**:\n  ros__parameters:\n    n_segments: 9\n'
+                                   .encode('utf-16'))
+    (d / 'broken.yaml').write_text('alpha_rad: [0.1\n')
+    (d / 'shape.yaml').write_text('alpha_rad: [0.1]\nomega_rad_s: [1.0]\nbeta_rad: [1]\n'
+                                  'g: [[1.0]]\nh: [[0.0]]\n')
+    (d / 'folder').mkdir()
+    return d
+
+
+@pytest.mark.parametrize('node', sorted(NODES))
+@pytest.mark.parametrize('name', ['binary.yaml', 'utf16.yaml'])
+def test_a_params_file_that_is_not_utf8_is_one_line_and_exit_1(node, name, files):
+    path = files / name
+    rc, lines, text = _run(NODES[node], '--params-file', str(path))
+    assert rc == 1 and len(lines) == 1, text
+    assert str(path) in lines[0] and 'UTF-8' in lines[0] and node in lines[0]
+    assert 'Traceback' not in text
+
+
+@pytest.mark.parametrize('node, args, names', [
+    ('gait_node', ['-p', 'correction_table:={folder}'], ['correction_table', 'directory']),
+    ('gait_node', ['-p', 'correction_table:={broken.yaml}'], ['correction_table', 'YAML']),
+    ('gait_node', ['-p', 'correction_table:={shape.yaml}'], ['correction_table',
+                                                             'beta_rad = [1]']),
+    ('gait_node', ['-p', 'trajectory_topic:=a b'], ['trajectory_topic', 'topic name']),
+    ('teleop_node', ['-p', 'gait_node:=bad name!'], ['gait_node', 'node name']),
+    ('target_node', ['-p', 'detector_config:={folder}'], ['detector_config', 'directory']),
+])
+def test_a_bad_file_or_name_at_start_is_one_line_and_exit_1(node, args, names, files):
+    args = [a.replace('{folder}', str(files / 'folder'))
+            .replace('{broken.yaml}', str(files / 'broken.yaml'))
+            .replace('{shape.yaml}', str(files / 'shape.yaml')) for a in args]
+    rc, lines, text = _run(NODES[node], *args)
+    assert rc == 1 and len(lines) == 1, text
+    assert all(n in lines[0] for n in names) and '[FATAL]' in lines[0], lines[0]
+    assert 'Traceback' not in text
+
+
+@pytest.mark.parametrize('argv, code', [
+    (['--duration-s', '1e308'], 2),
+    (['--omega', '-inf'], 2),          # read as the value, refused as not finite
+])
+def test_snake_sim_usage_errors_exit_2_and_negative_numbers_are_values(argv, code, capsys):
+    from snake_sim.cli.sim import main
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == code
+    err = capsys.readouterr().err
+    assert 'expected one argument' not in err and argv[0] in err
+
+
+def test_negative_values_are_taken_as_values():
+    import argparse
+    from snake_gait.cli_support import joined_values
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--omega', type=float)
+    ap.add_argument('--quiet', action='store_true')
+    argv = joined_values(ap, ['--omega', '-1e308', '--quiet'])
+    assert ap.parse_args(argv).omega == -1e308
+
+
+def test_snake_tune_refuses_a_grid_with_repeated_values(capsys):
+    from snake_sim.cli.tune import main
+    with pytest.raises(SystemExit) as e:
+        main(['--table', '--omegas', '1,1,1'])
+    assert e.value.code == 2 and 'distinct' in capsys.readouterr().err
