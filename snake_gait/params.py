@@ -95,7 +95,8 @@ class GaitParams:
     alpha: float = field(math.radians(30.0), 'joint amplitude', 'rad', 0.0,
                          ref('joint_limit_rad', math.pi))
     kn: float = field(1.0, 'number of body waves along the snake (beta = 2 pi kn / n_segments)',
-                      'waves', 1e-3, dep('n_segments / 2', 32.0))
+                      'waves', 0.0, dep('n_segments / 2', 32.0), low_open=True, min_on=1e-3,
+                      note='at least 0.001')
     beta: float = field(0.0, 'phase step between neighbouring joints', 'rad', 0.0, math.pi,
                         note='0.0 = derive from kn, else at least 0.001',
                         min_on=1e-3)
