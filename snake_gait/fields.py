@@ -299,7 +299,8 @@ def _check(obj: typing.Any, f: dataclasses.Field[typing.Any], s: Spec) -> None:
         unit = (s.unit + _tail(s)).strip()
         raise OutOfRange(name, value, low, high, s.low_open, s.high_open, unit)
     if s.min_on is not None and out != 0.0 and abs(out) < s.min_on:
-        raise ValueError(f'{name} = {value!r} is not allowed: it must be 0 (off) or at least '
+        zero = '' if s.low_open and low == 0.0 else '0 (off) or '
+        raise ValueError(f'{name} = {value!r} is not allowed: it must be {zero}at least '
                          f'{s.min_on:g} {s.unit}'.rstrip())
 
 
