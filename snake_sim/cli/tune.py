@@ -39,7 +39,9 @@ import dataclasses
 import datetime
 import math
 import os
+import signal
 import sys
+import threading
 import time
 
 import numpy as np
@@ -208,6 +210,7 @@ def grid_alphas(args):
 
 def _progress(args, t0, terms):
     def progress(done, total, r):
+        args.cells_done = (done, total)
         if args.quiet:
             return
         elapsed = time.perf_counter() - t0
@@ -271,6 +274,7 @@ def run_grid(args, terms, data=None, argv=None):
                      f'{len(omegas)} omegas), n_segments {args.n_segments}, kn {args.kn}, '
                      f'{jobs} job(s)\n')
     sys.stdout.flush()
+    args.cells_done = (0, len(tasks))
     results = tune.run_cells(tasks, jobs=jobs, progress=_progress(args, t0, terms),
                              heartbeat=_heartbeat(args, t0))
     wall = round(time.perf_counter() - t0, 1)
@@ -345,14 +349,22 @@ def run_grid(args, terms, data=None, argv=None):
 
 
 def write_table(path, table):
-    """Write a table as YAML with a header saying what it is."""
+    """Write a table as YAML with a header saying what it is (whole or not at all)."""
     os.makedirs(os.path.dirname(path) or '.', exist_ok=True)
-    with open(path, 'w') as f:
-        f.write('# Head correction (g, h) over alpha (rows) and omega (columns), written by\n'
-                '# snake-tune --table (the harmonic terms by --third and --turning); read by\n'
-                '# the gait node in head_correction: tuned. provenance: how to regenerate it.\n')
-        yaml.dump(table, f, Dumper=_PlainDumper, sort_keys=False, default_flow_style=None,
-                  width=99)
+    part = path + '.part'
+    try:
+        with open(part, 'w') as f:
+            f.write('# Head correction (g, h) over alpha (rows) and omega (columns), written '
+                    'by\n# snake-tune --table (the harmonic terms by --third and --turning); '
+                    'read by\n# the gait node in head_correction: tuned. provenance: how to '
+                    'regenerate it.\n')
+            yaml.dump(table, f, Dumper=_PlainDumper, sort_keys=False, default_flow_style=None,
+                      width=99)
+        os.replace(part, path)
+    except BaseException:
+        if os.path.exists(part):
+            os.remove(part)
+        raise
 
 
 class _PlainDumper(yaml.SafeDumper):
@@ -390,6 +402,7 @@ def evaluate_table(args, path, argv=None):
                               correction_phase=float(data['h'][i][j]))
             tasks.append(tune.CellTask((i, j), gait, sim, settings, ('gh',), evaluate_only=True))
     t0 = time.perf_counter()
+    args.cells_done = (0, len(tasks))
     results = tune.run_cells(tasks, jobs=args.jobs or os.cpu_count() or 1,
                              progress=_progress(args, t0, ('gh',)))
     shape = (len(data['alpha_rad']), len(data['omega_rad_s']))
@@ -414,9 +427,44 @@ def evaluate_table(args, path, argv=None):
     return 0
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM in the main process: it unwinds like Ctrl-C, so the pool's workers end too."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None):
-    """Run snake-tune; returns 0, 2 for a bad argument, 1 if a run or the output fails."""
-    return run_main('snake-tune', _main, argv)
+    """
+    Run snake-tune; returns 0, 2 for a bad argument, 1 if a run or the output fails.
+
+    Ctrl-C returns 130 and SIGTERM 143, both within a moment, with no worker left and one
+    line saying what was saved.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return run_main('snake-tune', _main, argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return run_main('snake-tune', _main, argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _interrupted(args, out, stop, single):
+    """Say what a Ctrl-C or SIGTERM left behind; return the exit status."""
+    what, code = ('terminated', 143) if isinstance(stop, Terminated) else ('interrupted', 130)
+    done, total = getattr(args, 'cells_done', (0, None))
+    if single:
+        saved = 'nothing saved (one gait: its result is printed, not written)'
+    else:
+        state = 'is unchanged' if os.path.exists(out) else 'was not written'
+        saved = f'nothing saved: {out} {state}'
+        if total:
+            saved = f'{done}/{total} cells done, {saved}'
+    sys.stderr.write(f'snake-tune: {what}; {saved}\n')
+    sys.stderr.flush()
+    return code
 
 
 def _main(argv):
@@ -441,6 +489,15 @@ def _main(argv):
     except ValueError as e:
         ap.error(in_degrees(e, _DEGREE_OPTIONS))
     out = args.out or os.path.join('config', TABLE_NAME)
+    single = not (args.evaluate or args.table or args.third or args.turning)
+    try:
+        return _run(ap, args, argv, gait, out)
+    except KeyboardInterrupt as stop:
+        return _interrupted(args, out, stop, single)
+
+
+def _run(ap, args, argv, gait, out):
+    """Run what the command line asks for once it is checked; return the exit status."""
     if args.evaluate:
         try:
             return evaluate_table(args, out, argv)

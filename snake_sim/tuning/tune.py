@@ -452,6 +452,29 @@ def _init_worker(counter):
     _RUNS = counter
 
 
+def _init_pool_worker(counter):
+    """Set up a pool worker: Ctrl-C is the main process's to handle (it ends the pool)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _init_worker(counter)
+
+
+def _terminate_workers(pool):
+    """End a ProcessPoolExecutor's workers now (running cells are dropped, not waited for)."""
+    stop = getattr(pool, 'terminate_workers', None)     # Python 3.14+
+    if stop is not None:
+        stop()
+        return
+    for proc in list((getattr(pool, '_processes', None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
+    for proc in list((getattr(pool, '_processes', None) or {}).values()):
+        proc.join(timeout=1.0)
+        if proc.is_alive():
+            proc.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def run_cells(tasks, jobs=1, progress=None, heartbeat=None, heartbeat_s=15.0):
     """
     Run tune_cell on every task, jobs at a time; return the results in the tasks' order.
@@ -461,6 +484,11 @@ def run_cells(tasks, jobs=1, progress=None, heartbeat=None, heartbeat_s=15.0):
     the simulation deterministic, so the results do not depend on jobs. progress(done,
     total, result) is called as each cell finishes; heartbeat(done, total, runs) every
     heartbeat_s seconds between (runs: simulation runs made so far by all cells).
+
+    The workers ignore SIGINT: a Ctrl-C (which the terminal sends to every process of the
+    group) reaches the main process only, and any exception there (KeyboardInterrupt, or
+    what a SIGTERM handler raises) terminates the workers before it propagates, so no
+    worker outlives the command and no queued cell is run after it.
     """
     import multiprocessing
     tasks = list(tasks)
@@ -477,9 +505,10 @@ def run_cells(tasks, jobs=1, progress=None, heartbeat=None, heartbeat_s=15.0):
     import concurrent.futures
     # The slowest cells (low omega: long cycles) first, so the pool ends evenly.
     order = sorted(range(len(tasks)), key=lambda k: abs(tasks[k].gait_params.omega))
-    with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
-                                                mp_context=ctx, initializer=_init_worker,
-                                                initargs=(counter,)) as pool:
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
+                                                  mp_context=ctx, initializer=_init_pool_worker,
+                                                  initargs=(counter,))
+    try:
         futures = {pool.submit(tune_cell, tasks[k]): k for k in order}
         pending = set(futures)
         done = 0
@@ -494,6 +523,10 @@ def run_cells(tasks, jobs=1, progress=None, heartbeat=None, heartbeat_s=15.0):
                     progress(done, len(tasks), results[k])
             if not finished and heartbeat is not None:
                 heartbeat(done, len(tasks), counter.value)
+    except BaseException:
+        _terminate_workers(pool)
+        raise
+    pool.shutdown(wait=True)
     return results
 
 
