@@ -18,6 +18,7 @@ What every snake_robot node shares: parameters from field metadata and main() ar
 This module imports rclpy; the pure cores never import it. check_params_file is pure.
 """
 
+import copy
 import difflib
 import math
 import os
@@ -457,6 +458,115 @@ def warn_unknown_parameters(node):
         f'{"them" if len(unknown) > 1 else "it"} (`ros2 param list` shows what it has)')
 
 
+def _command_line_params(args, node_name):
+    """
+    Return [(name, text)] of the `-p name:=value` ROS arguments of args that reach node_name.
+
+    Those without a node prefix (rcl gives them to every node) and those prefixed with
+    node_name; args None: sys.argv.
+    """
+    argv = sys.argv[1:] if args is None else list(args)
+    found = []
+    in_ros = False
+    for i, a in enumerate(argv):
+        if a == '--ros-args':
+            in_ros = True
+        elif a == '--':
+            in_ros = False
+        elif in_ros and a in ('-p', '--param') and i + 1 < len(argv) and \
+                ':=' in argv[i + 1]:
+            lhs, text = argv[i + 1].split(':=', 1)
+            prefix, _, name = lhs.rpartition(':')
+            if prefix in ('', node_name):
+                found.append((name, text))
+    return found
+
+
+def _rcl_value(text):
+    """Return the value rcl makes of a `-p name:=text` (YAML; nan and inf are floats)."""
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    if isinstance(value, str):
+        for kind in (int, float):
+            try:
+                return kind(value)
+            except ValueError:
+                pass
+    return value
+
+
+def _same(a, b):
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    if isinstance(a, (list, tuple)) or isinstance(b, (list, tuple)):
+        return isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)) and \
+            len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a == b
+
+
+def _setting_file(args, name):
+    """Return the last --params-file of args that sets name in a section, or None."""
+    last = None
+    for path in _params_files(args):
+        try:
+            with open(path, encoding='utf-8') as f:
+                data = yaml.safe_load(f)
+        except (OSError, UnicodeError, yaml.YAMLError):
+            continue
+        for section in (data or {}).values() if isinstance(data, dict) else ():
+            params = section.get('ros__parameters') if isinstance(section, dict) else None
+            if isinstance(params, dict) and name in params:
+                last = path
+    return last
+
+
+def _refusal(node, param):
+    """Return why node would refuse setting param (descriptor, then its checks), or None."""
+    params = node._call_pre_set_parameters_callback([param]) or [param]
+    descriptors = {p.name: copy.deepcopy(node._descriptors[p.name]) for p in params
+                   if p.name in node._descriptors}
+    result = node._apply_descriptors(params, descriptors, False)
+    for callback in node._on_set_parameters_callbacks if result.successful else ():
+        result = callback(params)
+        if not result.successful:
+            break
+    return None if result.successful else result.reason or 'refused'
+
+
+def shadowed_parameters(node, args=None):
+    """
+    Check the command line's -p values that a params file shadows; return a refusal or None.
+
+    ROS 2 gives a node's own section of a params file (`/**/gait_node:`) precedence over a
+    -p without a node name, whatever the order: `--params-file config/snake.yaml -p
+    rate_hz:=20.0` runs at the file's rate. Each such -p is logged as one warning naming
+    the parameter and the value the node keeps; one that the node would refuse anyway (`-p
+    omega:=nan`) is returned as one line (the node then exits 1, as for any bad -p).
+    """
+    given = getattr(node, '_parameter_overrides', {}) or {}
+    for name, text in _command_line_params(args, node.get_name()):
+        if name not in given or not node.has_parameter(name):
+            continue
+        value = _rcl_value(text)
+        kept = given[name].value
+        if _same(value, kept):
+            continue
+        try:
+            reason = _refusal(node, Parameter(name, value=value))
+        except (TypeError, ValueError, ParameterException) as e:
+            reason = one_line(e)
+        if reason:
+            return f'-p {name}:={text} refused: {reason}'
+        path = _setting_file(args, name) or 'a params file'
+        node.get_logger().warning(
+            f'-p {name}:={text} is shadowed by {path}: {node.get_name()} keeps {name} = '
+            f'{kept!r} (a params file section for the node takes precedence over -p; set '
+            f'it in a params file given after that one, or with ros2 param set)')
+    return None
+
+
 class _Stop:
     """
     SIGINT / SIGTERM set a flag that the spin loop checks: no exception in a callback.
@@ -498,7 +608,8 @@ def run_node(make_node, name, args=None, failure='invalid parameters'):
     other argument rcl refuses, and a node that refuses its parameters or configuration
     (ValueError or an rclpy ParameterException, whose message names the parameter; logged
     as one fatal line prefixed with failure, as ros2/demos and joy_teleop do). A parameter
-    in a params file or -p that the node does not declare is named in one warning.
+    in a params file or -p that the node does not declare is named in one warning, and so
+    is a -p that a params file shadows (one the node would refuse is refused: exit 1).
 
     Ctrl-C (SIGINT) and SIGTERM only set a flag: the spin loop ends, the node is destroyed
     while its context is still valid (the driver eases to neutral), rclpy is shut down, and
@@ -528,6 +639,10 @@ def run_node(make_node, name, args=None, failure='invalid parameters'):
             except (ValueError, ParameterException, NameValidationException, OSError,
                     UnicodeError, yaml.YAMLError) as e:
                 rclpy.logging.get_logger(name).fatal(f'{failure}: {one_line(e)}')
+                return 1
+            refused = shadowed_parameters(node, args)
+            if refused:
+                rclpy.logging.get_logger(name).fatal(f'{failure}: {refused}')
                 return 1
             warn_unknown_parameters(node)
             executor.add_node(node)

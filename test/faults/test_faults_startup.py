@@ -20,14 +20,16 @@ Each node runs as the process `ros2 run` starts (python -m); the CLI edge cases 
 installed console scripts' main() in process (argparse's exit status).
 """
 
+import pathlib
 import subprocess
 import sys
 
-from node_process import node_env
+from node_process import node_env, run_until
 import pytest
 
 pytest.importorskip('rclpy')  # skip cleanly where rclpy is not installed
 
+CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'snake.yaml'
 NODES = {
     'gait_node': 'snake_gait.gait_node',
     'teleop_node': 'snake_gait.teleop_node',
@@ -116,3 +118,32 @@ def test_snake_tune_refuses_a_grid_with_repeated_values(capsys):
     with pytest.raises(SystemExit) as e:
         main(['--table', '--omegas', '1,1,1'])
     assert e.value.code == 2 and 'distinct' in capsys.readouterr().err
+
+
+def test_a_p_override_that_the_params_file_shadows_is_named_in_one_warning(tmp_path):
+    rc, text, seen = run_until('snake_gait.gait_node',
+                               ['--params-file', str(CONFIG), '-p', 'rate_hz:=20.0'],
+                               tmp_path / 'log', 'is shadowed by')
+    warned = [ln for ln in text.splitlines() if 'shadowed' in ln]
+    assert seen and rc == 0, text
+    assert len(warned) == 1 and '[WARN]' in warned[0], text
+    assert '-p rate_hz:=20.0' in warned[0] and 'rate_hz = 50.0' in warned[0], text
+    assert str(CONFIG) in warned[0] and 'Traceback' not in text
+
+
+def test_an_override_the_params_file_does_not_set_is_not_warned_about(tmp_path):
+    rc, text, seen = run_until('snake_gait.gait_node',
+                               ['--params-file', str(CONFIG), '-p', 'rate_hz:=50.0',
+                                '-p', 'omega:=0.0'],
+                               tmp_path / 'log', 'head correction')
+    assert seen and rc == 0, text
+    assert 'shadowed' not in text and 'WARN' not in text, text
+
+
+def test_a_shadowed_override_the_node_would_refuse_is_refused_one_line_exit_1():
+    rc, lines, text = _run('snake_gait.gait_node', '--params-file', str(CONFIG),
+                           '-p', 'omega:=nan')
+    fatal = [ln for ln in lines if 'FATAL' in ln]
+    assert rc == 1 and len(fatal) == 1, text
+    assert '-p omega:=nan refused' in fatal[0] and 'omega' in fatal[0], text
+    assert 'Traceback' not in text
