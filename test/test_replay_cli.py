@@ -114,7 +114,6 @@ def _bag_without_inputs(path):
 @pytest.mark.parametrize('case, extra, text', [
     ('missing', [], 'no such file or directory'),
     ('folder', [], 'a folder without metadata.yaml is not a rosbag2'),
-    ('garbage', [], 'cannot read it as a rosbag2'),
     ('no_inputs', [], 'no joy, gait/command or joint_commands topic to replay'),
     ('good', ['--topic', '/snake/nope'], 'topic /snake/nope is not in the bag'),
     ('good', ['--kind', 'joy'], 'no joy topic to replay'),
@@ -149,6 +148,6 @@ def test_console_script_reports_a_bad_bag_without_a_traceback(tmp_path):
     proc = subprocess.run([sys.executable, '-m', 'snake_sim.cli.replay', str(tmp_path / 'x.db3'),
                            '--out', str(tmp_path / 'out')],
                           capture_output=True, text=True, env=env, timeout=60)
-    assert proc.returncode == 2
+    assert proc.returncode == 1   # a run-time failure (README)
     assert 'Traceback' not in proc.stderr
     assert 'snake-replay: error: ' in proc.stderr and 'x.db3' in proc.stderr

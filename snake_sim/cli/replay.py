@@ -94,9 +94,9 @@ def build_parser():
     return ap
 
 
-def _error(text):
+def _error(text, code=2):
     sys.stderr.write(f'snake-replay: error: {text}\n')
-    return 2
+    return code
 
 
 def _same_path(a, b):
@@ -107,19 +107,25 @@ def _same_path(a, b):
 
 
 def main(argv=None):
-    """Run snake-replay; returns 0, 2 for a bad argument or bag, 1 if the output fails."""
+    """
+    Run snake-replay; return its exit status.
+
+    0; 2 for a bad argument or choice of bag, topic or kind; 1 at run time: a bag file that
+    is there but cannot be read, or an output that fails.
+    """
     return run_main('snake-replay', _main, argv)
 
 
 def _main(argv):
     from snake_sim.replay.runner import BagError, infer_n_segments, load_teleop_params
+    from snake_sim.replay.runner import UnreadableBag
     from snake_sim.replay.runner import read_bag, run_replay
     parser = build_parser()
     args = parse_args(parser, argv, RENAMED_FLAGS['snake-replay'])
     try:
         recording = read_bag(args.bag, args.topic, args.kind)
     except BagError as e:
-        return _error(str(e))
+        return _error(str(e), 1 if isinstance(e, UnreadableBag) else 2)
     if _same_path(args.bag, os.path.join(args.out, 'bag')):
         return _error(f'{args.bag} is the bag this run would write (--out {args.out}): choose '
                       'another --out')

@@ -77,6 +77,10 @@ class BagError(Exception):
     """A bag that cannot be replayed; the message is one line meant for the user."""
 
 
+class UnreadableBag(BagError):
+    """A bag file that is there but damaged: rosbags cannot read it (a run-time failure)."""
+
+
 # -- reading ----------------------------------------------------------------------------------
 
 @dataclasses.dataclass(frozen=True)
@@ -211,8 +215,8 @@ def read_bag(path, topic=None, kind=None):
     Read the input topic of the rosbag2 at path (folder, .mcap or .db3) into a Recording.
 
     topic / kind: as for choose_topic(). Messages come in receive (log) time order.
-    Raises BagError (one line) for a missing path, a file that is not a readable bag, no
-    topic to replay, an ambiguous choice, or a topic without messages.
+    Raises BagError (one line) for a missing path, a file that is not a readable bag
+    (UnreadableBag), no topic to replay, an ambiguous choice, or a topic without messages.
     """
     p = pathlib.Path(os.path.expanduser(str(path)))
     if not p.exists():
@@ -242,8 +246,8 @@ def read_bag(path, topic=None, kind=None):
     except BagError:
         raise
     except Exception as e:  # noqa: B902 - rosbags' parsers raise many types on a damaged file
-        raise BagError(f'{path}: cannot read it as a rosbag2 (MCAP or sqlite3): '
-                       f'{_first_line(e)}') from None
+        raise UnreadableBag(f'{path}: cannot read it as a rosbag2 (MCAP or sqlite3): '
+                            f'{_first_line(e)}') from None
     if not messages:
         extra = f' ({undecodable} could not be decoded)' if undecodable else ''
         raise BagError(f'topic {chosen} in {path} has no messages{extra}')

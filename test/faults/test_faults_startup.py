@@ -120,6 +120,26 @@ def test_snake_tune_refuses_a_grid_with_repeated_values(capsys):
     assert e.value.code == 2 and 'distinct' in capsys.readouterr().err
 
 
+@pytest.mark.parametrize('name, data', [
+    ('bag.mcap', b'\x89MCAP0\r\n' + bytes(range(256)) * 2),      # a damaged MCAP
+    ('bag.db3', b'not a database at all'),                         # a damaged sqlite3
+])
+def test_snake_replay_exits_1_on_a_corrupt_bag_as_the_readme_says_of_run_time_failures(
+        name, data, tmp_path):
+    pytest.importorskip('rosbags')
+    path = tmp_path / name
+    path.write_bytes(data)
+    r = subprocess.run([sys.executable, '-m', 'snake_sim.cli.replay', str(path), '--out',
+                        str(tmp_path / 'out'), '--quiet'],
+                       capture_output=True, text=True, timeout=60, env=node_env())
+    lines = [ln for ln in r.stderr.splitlines()
+             if ln.strip() and not ln.startswith('pybullet build time')]
+    assert r.returncode == 1, r.stderr
+    assert len(lines) == 1 and lines[0].startswith(f'snake-replay: error: {path}: cannot '
+                                                   'read it as a rosbag2'), r.stderr
+    assert not (tmp_path / 'out' / 'report.json').exists()
+
+
 def test_a_p_override_that_the_params_file_shadows_is_named_in_one_warning(tmp_path):
     rc, text, seen = run_until('snake_gait.gait_node',
                                ['--params-file', str(CONFIG), '-p', 'rate_hz:=20.0'],
