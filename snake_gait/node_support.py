@@ -35,6 +35,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
+import rclpy.utilities
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_node_name import validate_node_name
 from rclpy.validate_topic_name import validate_topic_name
@@ -427,7 +428,8 @@ def _rcl_error_line(error):
     """Return the first sentence of an RCLError text without rcl's source locations."""
     text = ' '.join(str(error).split())
     text = re.sub(r',? at /\S+:\d+', '', text)
-    return text.replace('failed to initialize rcl: ', '')
+    return text.replace('failed to initialize rcl: ', '').replace(
+        'Failed to parse ROS arguments: ', '')
 
 
 def unknown_parameters(node, shared=SHARED_PARAMETERS):
@@ -626,6 +628,9 @@ def run_node(make_node, name, args=None, failure='invalid parameters'):
                 _fatal(name, problem)
                 return 1
         try:
+            # Parsed first on their own: rcl_init would log "Failed to parse global
+            # arguments" before the node could say what is wrong in its one line.
+            rclpy.utilities.remove_ros_args(sys.argv if args is None else list(args))
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         except (RCLError, UnknownROSArgsError) as e:
             prefix = 'unknown ROS arguments ' if isinstance(e, UnknownROSArgsError) else ''

@@ -167,3 +167,26 @@ def test_a_shadowed_override_the_node_would_refuse_is_refused_one_line_exit_1():
     assert rc == 1 and len(fatal) == 1, text
     assert '-p omega:=nan refused' in fatal[0] and 'omega' in fatal[0], text
     assert 'Traceback' not in text
+
+
+@pytest.mark.parametrize('node', sorted(NODES))
+@pytest.mark.parametrize('args, rule', [(['-r', 'x'], 'remap rule'),
+                                        (['-p', 'a b:=1'], 'parameter override rule')])
+def test_ros_arguments_rcl_cannot_parse_are_the_nodes_one_fatal_line(node, args, rule):
+    rc, lines, text = _run(NODES[node], *args)
+    assert rc == 1 and len(lines) == 1, text      # no rcl 'Failed to parse global arguments'
+    assert lines[0].startswith(f'[FATAL] [{node}]: cannot start: ') and rule in lines[0]
+    assert 'Traceback' not in text
+
+
+@pytest.mark.parametrize('text', ['joints:\n  a: [1\n', 'joints:\n\ta: 1\n',
+                                  'joints:\n  a: 1\n b: 2\n', '"unterminated\n'])
+def test_a_calibration_file_with_a_yaml_error_is_one_fatal_line(text, tmp_path):
+    path = tmp_path / 'calibration.yaml'
+    path.write_text(text)
+    rc, lines, out = _run(NODES['driver_node'], '-p', f'calibration_file:={path}',
+                          '-p', f'port:={tmp_path / "none"}')
+    fatal = [ln for ln in lines if not ln.startswith('[INFO]')]
+    assert rc == 1 and len(fatal) == 1, out
+    assert 'FATAL' in fatal[0] and str(path) in fatal[0] and 'not valid YAML' in fatal[0], out
+    assert 'Traceback' not in out
