@@ -161,19 +161,36 @@ def test_disabling_sends_one_stop_then_nothing(ros):
 
 def test_a_command_from_another_node_takes_over(ros):
     # teleop_node with its deadman held: the pad wins, the seek steps aside without a stop.
+    # What seek_node itself sends is recorded at its source: on the gait/command topic its
+    # commands and the pad's come from two writers, and DDS does not order them between
+    # writers (one it published just before the takeover can arrive after the pad's).
     rig = Rig(ros)
+    sent = []
+    publish = rig.node._publish_command
+
+    def record(omega, alpha, gamma):
+        # While enabled it drives; a command sent while disabled is the stop of disabling.
+        sent.append(rig.node._core.enabled)
+        publish(omega, alpha, gamma)
+
+    rig.node._publish_command = record
     rig.enable()
     rig.feed(0.4, 10.0, 2.0)
+    assert ros.spin_until(lambda: rig.cmds, 10.0), 'seek_node sent no gait/command'
     pad = ros.publisher(JointState, f'/{NS}/gait/command')
-    assert ros.spin_until(lambda: rig.node.count_publishers(f'/{NS}/gait/command') >= 2)
+    # Matched by seek_node's subscription and the rig's listener (the data path, not only
+    # the graph: a message published before the match is lost).
+    assert ros.wait_for_subscribers(pad, count=2, timeout_s=10.0)
     msg = JointState(name=['omega', 'alpha', 'gamma'], position=[1.0, 0.5, -0.2])
     # The stamp of seek_node's own last command (as on a coarse /clock): still the pad's.
     msg.header.stamp = rig.cmds[-1].header.stamp
     pad.publish(msg)
-    assert ros.spin_until(lambda: not rig.node._core.enabled, 2.0)
-    assert ros.spin_until(lambda: rig.warnings('seek disabled, the other node drives'), 2.0)
+    assert ros.spin_until(lambda: not rig.node._core.enabled, 10.0)
+    assert ros.spin_until(lambda: rig.warnings('seek disabled, the other node drives'), 10.0)
+    assert ros.spin_until(lambda: any(list(m.position) == [1.0, 0.5, -0.2] for m in rig.cmds),
+                          10.0), 'the pad command did not arrive'
     ros.spin_for(0.3)
-    assert rig.last() == {'omega': 1.0, 'alpha': 0.5, 'gamma': -0.2}, 'seek sent a stop'
+    assert sent and all(sent), 'seek sent a stop (or anything) once the other node drove'
     assert rig.node.get_parameter('enabled').value is False
 
 
