@@ -284,3 +284,25 @@ def test_sim_node_writes_its_report_after_a_nan_phase(ros, tmp_path):
         ros.spin_for(0.1)
     ros.remove(node)
     assert report.exists(), 'report.json not written'
+
+
+# ------------------------------------------------------------- joint limits in the sim
+
+@pytest.mark.xfail(strict=True, reason='issue 20, not fixed yet: PyBullet does not keep a URDF '
+                   'joint limit while a joint motor drives the joint; held at +-limit, loaded '
+                   'joints go 0.12 rad past it (1.696 rad against 1.5708). Clamping the targets '
+                   '(done), a stiff end-stop motor and resetting the joint state were tried: '
+                   'none bounds it without destabilising the body')
+def test_simulated_joints_stay_within_their_limit_held_at_the_limit():
+    pytest.importorskip('pybullet')
+    from snake_sim.physics.params import SimParams
+    from snake_sim.physics.sim import SnakeSim
+    p = SimParams()
+    worst = 0.0
+    with SnakeSim(p) as sim:
+        for sign in (1.0, -1.0):
+            sim.set_joint_targets([sign * p.joint_limit_rad] * len(sim.joint_names))
+            for _ in range(300):
+                sim.step()
+                worst = max(worst, float(np.max(np.abs(sim.joint_positions))))
+    assert worst <= p.joint_limit_rad + 0.005, worst
