@@ -41,6 +41,7 @@ import typing
 
 import numpy as np
 import numpy.typing as npt
+from snake_driver.link import ServoLink
 
 Vec = npt.NDArray[np.float64]
 # Two commands further apart than this give no acceleration (a gap in the stream).
@@ -147,7 +148,7 @@ def servo_chain(protocol: typing.Any, calibration: typing.Any, config: typing.An
                 extrapolation_s: float,
                 serial_factory: typing.Callable[..., typing.Any] | None = None,
                 clock: typing.Callable[[], float] | None = None
-                ) -> tuple[typing.Any, 'ActuationChain']:
+                ) -> tuple[ServoLink, 'ActuationChain']:
     """
     Return (ServoLink, ActuationChain): the link to a controller and the chain it follows.
 
@@ -158,7 +159,6 @@ def servo_chain(protocol: typing.Any, calibration: typing.Any, config: typing.An
     extrapolates with the commands' curvature. protocol: a snake_driver.protocols.Protocol;
     calibration: a snake_driver.calibration.Calibration; config: a LinkConfig.
     """
-    from snake_driver.link import ServoLink
     kwargs: dict[str, typing.Any] = {'serial_factory': serial_factory}
     if clock is not None:
         kwargs['clock'] = clock

@@ -48,6 +48,8 @@ from snake_gait.validation import in_range
 # How far ahead of the line's real pace the writer may run (s): the UART's buffer absorbs it,
 # so a late wake-up does not cost a frame.
 _PACING_SLACK_S = 0.005
+# What a link can follow: per channel the time (s, link clock) -> the pulses (us) then.
+Source = typing.Callable[[list[float]], typing.Sequence[float]]
 # A real controller that was reset reads pulses again once re-initialised; one that still
 # reads none after this many re-initialisations in a row is not answering for real.
 _MAX_RESETS_IN_ROW = 3
@@ -211,7 +213,7 @@ class ServoLink:
         hold += 0.5 * (PULSE_PERIOD_S.get(protocol.name) or 0.0)
         self.lead_s = [line_time_s(b, config.baud, config.bits_per_byte)
                        + protocol.board_latency_s + hold for b in in_bytes]
-        self._source: typing.Callable[[float], typing.Sequence[float]] | None = None
+        self._source: Source | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._finished = threading.Event()
@@ -291,7 +293,7 @@ class ServoLink:
             self._speed = list(speeds)
             self._released = False
 
-    def follow(self, source: typing.Callable[[float], typing.Sequence[float]]) -> None:
+    def follow(self, source: Source) -> None:
         """
         Take every frame's targets from source(t) until the next submit().
 

@@ -133,6 +133,7 @@ class Protocol:
         A group move (SSC-32 line, LSC frame, Maestro Set Multiple Targets) acts when its
         last byte is in, for every channel at once: the default.
         """
+        targets = list(targets)
         return [len(self.encode_move(targets, move_time_ms))] * len(targets)
 
     def encode_init(self, targets: Targets, max_speed_us_s: typing.Sequence[float]) -> bytes:
