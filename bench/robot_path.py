@@ -17,7 +17,7 @@ The head correction through the robot's actuation chain, in process, at ten fram
 
     .venv/bin/python bench/robot_path.py [--boards ssc32,lx16a,lsc] [--phases 10]
         [--modes off,tuned,feedback] [--warmup-s 20] [--measure-s 8] [--jobs 2]
-        [--steps] [--out bench_out/robot_path]
+        [--steps] [--wire [--only-wire]] [--out bench_out/robot_path]
 
 Path: the in-process pipeline (gait loop at 50 Hz, the realistic head IMU) with the
 command path of the robot: the driver's ActuationChain and ServoLink (frames at the
@@ -30,8 +30,9 @@ HS-422), maestro (115200, HS-5645MG digital servos). The frame phase (when the l
 connects, against the gait's ticks) is swept over one frame period; off runs at phase 0.
 
 What only the simulation has here: sim time (the link is driven on the simulation's clock,
-not a thread), a set frame phase, and ground truth for the figures. The through-the-wire
-path (driver_node and sim_node as processes, a pty, real time) is hil.launch.py.
+not a thread), a set frame phase, and ground truth for the figures. --wire measures the
+robot's own path: gait_node, driver_node and sim_node as separate processes in real time,
+the driver's bytes on a pty to sim_node's board model (what hil.launch.py runs).
 
 Prints, per board and mode: the filtered peak, unfiltered peak and RMS head yaw rate
 (deg/s) at the worst, median and best phase, and the ratios against off on the same path.
@@ -73,6 +74,22 @@ def _one(job):
     return {'board': board, 'mode': mode, 'phase_s': phase_s, 'peak': y['peak'],
             'peak_unfiltered': y['peak_unfiltered'], 'rms': y['rms'],
             'speed_m_s': m['speed_m_s'], 'wall_s': time.perf_counter() - t0}
+
+
+def _wire(job):
+    from snake_sim.evaluation.pipeline import PipelineRun, run_nodes
+    board, mode, warmup_s, measure_s, out, domain = job
+    baud, servo = BOARDS[board]
+    run = PipelineRun(mode=mode, profile='realistic', clock='real_time', warmup_s=warmup_s,
+                      measure_s=measure_s, wire=board, wire_baud=baud,
+                      sim_overrides=(('servo_profile', servo),))
+    t0 = time.perf_counter()
+    rep = run_nodes(run, os.path.join(out, 'wire', f'{board}-{mode}'), domain_id=domain)
+    y = rep['head_yaw_rate_deg_s']
+    return {'board': board, 'mode': mode, 'path': 'wire', 'peak': y['peak'],
+            'peak_unfiltered': y['peak_unfiltered'], 'rms': y['rms'],
+            'speed_m_s': rep['speed_m_s'], 'real_time_factor': rep['real_time_factor'],
+            'wall_s': time.perf_counter() - t0}
 
 
 def per_cycle_peaks(series, rate_hz):
@@ -156,6 +173,11 @@ def main(argv=None):
     ap.add_argument('--measure-s', type=float, default=8.0)
     ap.add_argument('--jobs', type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument('--steps', action='store_true')
+    ap.add_argument('--wire', action='store_true',
+                    help='also through the wire: gait_node, driver_node and sim_node as '
+                    'processes, a pty, real time (one run per board and mode)')
+    ap.add_argument('--domain-id', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 57)))
+    ap.add_argument('--only-wire', action='store_true', help='skip the in-process sweep')
     ap.add_argument('--out', default='bench_out/robot_path')
     a = ap.parse_args(argv)
     boards = [b for b in a.boards.split(',') if b]
@@ -170,7 +192,7 @@ def main(argv=None):
             phases = [0.0] if m == 'off' else [period * k / a.phases for k in range(a.phases)]
             jobs += [(b, m, ph, a.warmup_s, a.measure_s) for ph in phases]
     t0 = time.perf_counter()
-    rows = _pool(jobs, _one, a.jobs)
+    rows = [] if a.only_wire else _pool(jobs, _one, a.jobs)
     print(f'# bench/robot_path.py: {len(rows)} runs in {time.perf_counter() - t0:.0f} s '
           "(in process, the robot's chain, link and board model, realistic IMU; "
           f'{a.warmup_s:g} s warm-up, {a.measure_s:g} s measured)')
@@ -217,9 +239,30 @@ def main(argv=None):
                      for s0, s1 in ((t_full, 20.0), (20.0, 40.0), (40.0, 60.0))]
             text = ' | '.join('never' if c is None else f'{c:.1f}' for c in cells)
             print(f'| {b} | {text} |')
+    wire = []
+    if a.wire:
+        # One run at a time: real time needs the cores (each run has its own domain).
+        wire = [_wire((b, m, a.warmup_s, a.measure_s, a.out, a.domain_id + i))
+                for i, (b, m) in enumerate((b, m) for b in boards for m in modes)]
+        print('\n# through the wire: gait_node -> driver_node -> pty -> sim_node (board '
+              'model, servo model), separate processes, real time; the frame phase is '
+              'whatever it is')
+        print('| board | mode | filtered peak | unfiltered | RMS | ratio peak | ratio RMS | '
+              'in process, median phase |')
+        print('|---|---|---|---|---|---|---|---|')
+        for b in boards:
+            off = next((w for w in wire if w['board'] == b and w['mode'] == 'off'), None)
+            for w in (w for w in wire if w['board'] == b):
+                inproc = next((e['peak_median'] for e in table
+                               if e['board'] == b and e['mode'] == w['mode']), math.nan)
+                rp = off['peak'] / w['peak'] if off else math.nan
+                rr = off['rms'] / w['rms'] if off else math.nan
+                print(f"| {b} {BOARDS[b][0]} | {w['mode']} | {w['peak']:.1f} | "
+                      f"{w['peak_unfiltered']:.1f} | {w['rms']:.1f} | {rp:.1f}x | {rr:.1f}x | "
+                      f'{inproc:.1f} |')
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, 'robot_path.json'), 'w', encoding='utf-8') as f:
-        json.dump({'runs': rows, 'table': table, 'steps': steps}, f, indent=1)
+        json.dump({'runs': rows, 'table': table, 'steps': steps, 'wire': wire}, f, indent=1)
     return 0
 
 

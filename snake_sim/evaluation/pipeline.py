@@ -67,7 +67,9 @@ class PipelineRun:
     metrics window opens, s; measure_s: sim time measured after it, s; alpha (rad), omega
     (rad/s): the gait; gait_overrides / sim_overrides: further gait_node / sim_node
     parameters as (name, value) pairs; command_period_s: the lockstep period (gait_node's
-    1 / rate_hz).
+    1 / rate_hz); wire: '' (gait_node's joint_commands to sim_node) or a board's protocol
+    name: the robot's path, gait_node -> driver_node -> a pty -> sim_node's board model
+    (serial_port; real time only), at wire_baud (0: the protocol's default).
     """
 
     mode: str = 'off'
@@ -80,9 +82,16 @@ class PipelineRun:
     gait_overrides: tuple = ()
     sim_overrides: tuple = ()
     command_period_s: float = 0.02
+    wire: str = ''
+    wire_baud: int = 0
 
     def __post_init__(self):
         one_of('clock', self.clock, CLOCKS)
+        if self.wire:
+            one_of('wire', self.wire, ('ssc32', 'maestro', 'lsc', 'lx16a'))
+            if self.clock != 'real_time':
+                raise ValueError("wire needs clock = 'real_time' (the driver runs on wall "
+                                 'time)')
         in_range('warmup_s', self.warmup_s, 0.0, 1e5, unit='s')
         in_range('measure_s', self.measure_s, 0.0, 1e5, low_open=True, unit='s')
         in_range('command_period_s', self.command_period_s, 0.001, 1.0, unit='s')
@@ -92,7 +101,8 @@ class PipelineRun:
     @property
     def label(self):
         """Return a short name of the run, e.g. tuned-realistic-lockstep."""
-        return f'{self.mode}-{self.profile}-{self.clock}'
+        wire = f'-{self.wire}' if self.wire else ''
+        return f'{self.mode}-{self.profile}-{self.clock}{wire}'
 
     @property
     def duration_s(self):
@@ -160,9 +170,11 @@ def _params_file(path, node, values):
     return path
 
 
-def node_command(python, module, params_files):
+def node_command(python, module, params_files, remaps=()):
     """Return the argv that runs module as a node under NAMESPACE with params_files."""
     cmd = [python, '-m', module, '--ros-args', '-r', f'__ns:={NAMESPACE}']
+    for a, b in remaps:
+        cmd += ['-r', f'{a}:={b}']
     for p in params_files:
         cmd += ['--params-file', str(p)]
     return cmd
@@ -247,23 +259,46 @@ def run_nodes(run, out_dir, *, domain_id, python=None, env=None, timeout_s=None)
     sim_files = [config_path('snake.yaml')]
     if run.profile != 'ideal':
         sim_files.append(profile_path(run.profile))
+    sim_values = run.sim_node_parameters(report_path)
+    tty = os.path.abspath(os.path.join(out_dir, 'tty_board'))
+    if run.wire:
+        sim_values.update(serial_port=tty, serial_protocol=run.wire,
+                          serial_baud=int(run.wire_baud))
     sim_files.append(_params_file(os.path.join(out_dir, 'sim_node.params.yaml'), 'sim_node',
-                                  run.sim_node_parameters(report_path)))
+                                  sim_values))
     gait_files = [config_path('snake.yaml'),
                   _params_file(os.path.join(out_dir, 'gait_node.params.yaml'), 'gait_node',
                                run.gait_node_parameters())]
     env = ros_environment(domain_id, env)
     if timeout_s is None:
         timeout_s = START_TIMEOUT_S + run.duration_s * (1.0 if run.clock == 'lockstep' else 2.0)
-    logs = {n: os.path.join(out_dir, f'{n}.log') for n in ('sim_node', 'gait_node')}
+    logs = {n: os.path.join(out_dir, f'{n}.log')
+            for n in ('sim_node', 'gait_node', 'driver_node')}
     with Children() as children:
-        sim = children.start(node_command(python, 'snake_sim.sim_node', sim_files),
+        # Behind the serial line sim_node's joint_states are the simulation's, not the
+        # robot's: out of the driver's way, as hil.launch.py does.
+        sim = children.start(node_command(python, 'snake_sim.sim_node', sim_files,
+                                          [('joint_states', 'sim/joint_states')] if run.wire
+                                          else ()),
                              logs['sim_node'], env)
+        procs = [('sim_node', sim)]
+        if run.wire:
+            drv = {'port': tty, 'protocol': run.wire, 'autostart': True,
+                   'command_timeout_s': 0.0}
+            if run.wire_baud:
+                drv['baud'] = int(run.wire_baud)
+            drv_files = [config_path('snake.yaml'),
+                         _params_file(os.path.join(out_dir, 'driver_node.params.yaml'),
+                                      'driver_node', drv)]
+            procs.append(('driver_node', children.start(
+                node_command(python, 'snake_driver.driver_node', drv_files),
+                logs['driver_node'], env)))
         gait = children.start(node_command(python, 'snake_gait.gait_node', gait_files),
                               logs['gait_node'], env)
+        procs.append(('gait_node', gait))
         deadline = time.monotonic() + timeout_s
         while not os.path.exists(report_path):
-            for name, proc in (('sim_node', sim), ('gait_node', gait)):
+            for name, proc in procs:
                 if proc.poll() is not None:
                     raise RuntimeError(f'{name} exited with {proc.returncode} before the end '
                                        f'of the run: see {logs[name]}')
