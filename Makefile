@@ -27,6 +27,7 @@ venv-test:
 
 demo: venv-run
 	$(VENV)/bin/snake-sim --compare --correction feedback --pipeline --profile realistic \
+	  --actuation lx16a \
 	  --duration-s 16 --out $(OUT)
 	@echo "Open $(OUT)/compare/index.html in a browser (or index.md: plots, videos, report.json)."
 	@echo "The commands are in $(VENV)/bin: source $(VENV)/bin/activate (then snake-sim --help)."

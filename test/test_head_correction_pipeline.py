@@ -15,9 +15,10 @@
 """
 The head corrections on the simulated snake through the pipeline's loop, realistic profile.
 
-Gait at 50 Hz on the sim clock, servos following each command's velocity, head IMU at
-100 Hz delivered 30 ms late with gyro noise 0.01 rad/s and bias 0.02 rad/s and no
-orientation, servos at 6 rad/s (config/profiles/realistic.yaml; test/pipeline_line.py).
+Gait at 50 Hz on the sim clock, ideal servos (6 rad/s) following each command's velocity
+(the ideal command path), head IMU at 100 Hz delivered 30 ms late with gyro noise
+0.01 rad/s and bias 0.02 rad/s and no orientation (config/profiles/realistic.yaml, with
+servo_profile ideal; test/pipeline_line.py).
 Ratios are against off in the same loop and profile, over the last 10 s.
 """
 
@@ -43,6 +44,10 @@ def gait(mode, n_segments=9, **kw):
 
 
 def realistic(**changes):
+    # The realistic IMU with the ideal servo and command path: the figures these targets
+    # were set for. With the profile's hobby servo, and through a board's chain, the
+    # figures are bench/robot_path.py's (test_robot_path.py holds their floor).
+    changes.setdefault('servo_profile', 'ideal')
     return SimParams.profile('realistic', **changes)
 
 

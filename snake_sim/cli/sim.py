@@ -31,6 +31,7 @@ import time
 from snake_gait.cli_support import ArgumentParser, finite, in_degrees, make_dirs, parse_args
 from snake_gait.cli_support import positive
 from snake_gait.cli_support import RENAMED_FLAGS, run_main
+from snake_sim.physics.params import ACTUATIONS
 
 EPILOG = """\
 outputs (in --out; with --compare one folder per run plus compare/):
@@ -115,6 +116,14 @@ def add_simulation_arguments(ap, duration_default=20.0,
                    'ticks at --command-rate-hz (50 Hz), the servos follow each command by its '
                    'velocity, the gait reads the modelled head IMU (its samples late, noisy, '
                    'biased as --profile says)')
+    s.add_argument('--actuation', default='ideal', choices=ACTUATIONS,
+                   help='with --pipeline: the command path to the servos: ideal (each command '
+                   'followed at every physics step, only the simulation has it) or a board '
+                   "(the driver's actuation chain and link, frames at its cadence, the board "
+                   'model: what a robot with that controller gets)')
+    s.add_argument('--baud', type=int, default=0,
+                   help='with --actuation BOARD: its line speed, bit/s (default: the '
+                   "protocol's; the LSC boards ship at 9600)")
     s.add_argument('--profile', default='ideal',
                    help='sensor and servo profile: ideal (exact IMU) or a name in '
                    'config/profiles, e.g. realistic (100 Hz IMU 30 ms late, gyro noise and '
@@ -303,6 +312,9 @@ def main(argv=None):
 def _main(argv):
     parser = build_parser()
     args = parse_args(parser, argv, RENAMED_FLAGS['snake-sim'])
+    if args.actuation != 'ideal' and not args.pipeline:
+        parser.error(f"--actuation {args.actuation} is the robot's command path: it needs "
+                     '--pipeline (50 Hz commands, as the nodes send them)')
     if args.task == 'seek':
         if args.no_camera:
             parser.error('--task seek finds the can with the head camera: it cannot run with '
@@ -327,7 +339,8 @@ def _main(argv):
                               command_rate_hz=args.command_rate, gui=args.gui,
                               real_time=args.gui, progress=prog,
                               settle_cycles=args.settle_cycles, on_step=keys,
-                              pipeline=args.pipeline)
+                              pipeline=args.pipeline, actuation=args.actuation,
+                              actuation_baud=args.baud)
             prog.done(res)
             if res.metrics['window']['cycles'] == 0 and gp.omega != 0.0:
                 sys.stderr.write(
@@ -338,7 +351,8 @@ def _main(argv):
             out_dir = os.path.join(args.out, label) if args.compare else args.out
             run_info = {'command_rate_hz': args.command_rate or sim_params.physics_rate_hz,
                         'camera': not args.no_camera, 'label': label,
-                        'pipeline': args.pipeline, 'profile': args.profile}
+                        'pipeline': args.pipeline, 'profile': args.profile,
+                        'actuation': args.actuation, 'baud': args.baud}
             reports[label] = write_run(res, out_dir, run_info, label=label,
                                        bag=not args.no_bag, video=not args.no_video)
             results[label] = res
