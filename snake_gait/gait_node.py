@@ -21,11 +21,10 @@ gait setting as a parameter. Outputs: joint_commands and gait/state (sensor_msgs
 for ros2_control, optionally (off by default) std_msgs/Float64MultiArray on
 forward_command_topic and trajectory_msgs/JointTrajectory on trajectory_topic, in the joint
 order of controller_joints (docs/gait.md, "ros2_control"). The logic is in
-snake_gait.generator and snake_gait.commands; this node only wires it up.
+snake_gait.loop (and the generator it drives); this node only wires it up.
 """
 
 import dataclasses
-import math
 
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import ParameterType, SetParametersResult
@@ -34,13 +33,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
-from snake_gait import generator as gen_mod
-from snake_gait import quaternion
 from snake_gait.callback_guard import CallbackGuard
-from snake_gait.commands import CommandWatchdog, default_cmd_vel_gains
-from snake_gait.commands import parse_gait_command, twist_to_command
-from snake_gait.corrections import HeadSensors
 from snake_gait.fields import aliases
+from snake_gait.loop import GaitLoop, LogLine
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.node_support import FieldParameters, run_node
 from snake_gait.params import GaitParams
@@ -50,16 +45,6 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 STATE_NAMES = ('omega', 'alpha', 'gamma', 'phase', 'correction', 'correction_g',
                'correction_h', 'caterpillar_weight')
-_FLAG_TEXT = {
-    gen_mod.CORRECTION_SCALED: 'head correction scaled down (g = {g:.3f}) to keep joint 1 '
-                               'within +-{lim:.3f} rad',
-    gen_mod.GAMMA_CLAMPED: 'gamma target {gt:.3f} rad reduced so that alpha + |gamma| stays '
-                           'within +-{lim:.3f} rad',
-    gen_mod.SLEW_LIMITED: 'a joint target was held to servo_max_speed_rad_s = {v:.2f} rad/s',
-    gen_mod.JOINT_CLAMPED: 'a joint target was clamped to +-{lim:.3f} rad',
-}
-
-IMU_QUEUE_MAX = 256         # head/imu samples kept between two ticks (the oldest are dropped)
 _GAIT_FIELDS = {f.name for f in dataclasses.fields(GaitParams)}
 # Every name a gait parameter answers to, the old (deprecated) ones too.
 _GAIT_NAMES = _GAIT_FIELDS | set(aliases(GaitParams))
@@ -85,15 +70,9 @@ class GaitNode(Node):
             self.set_parameters([Parameter('head_correction', value='off')])
         # Raises ValueError (naming the field) for an invalid combination at start-up.
         self._params = self._gait_params_from({})
-        self._gen = gen_mod.GaitGenerator(self._params)
-        self._settings = GaitNodeSettings(**self._fields.values(GaitNodeSettings))
-        self._watchdog = CommandWatchdog(self.get_parameter('command_timeout_s').value)
-        self._read_cmd_vel_gains()
-        self._imu_timeout = self.get_parameter('imu_timeout_s').value
-        self._imu_latency = self.get_parameter('imu_latency_s').value
-        self._imu_queue = []        # (sample time on the node clock, yaw or None, rate)
-        self._event_logged = {}
-        self._last_tick = None
+        self._settings = self._settings_from({})
+        # The rules (inputs, watchdog, IMU queue, dt, throttling) are snake_gait.loop's.
+        self._loop = GaitLoop(self._params, self._settings)
         self.add_pre_set_parameters_callback(
             lambda params: _head_correction_false_is_off(self._fields.pre_set(params)))
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -110,21 +89,14 @@ class GaitNode(Node):
         self.create_subscription(Imu, 'head/imu', guard.wrap(self._on_imu, 'head/imu'),
                                  qos_profile_sensor_data)
         self._tick_guarded = guard.wrap(self._tick, 'tick')
-        self._timer = self.create_timer(1.0 / self.get_parameter('rate_hz').value,
-                                        self._tick_guarded)
+        self._timer = self.create_timer(1.0 / self._settings.rate_hz, self._tick_guarded)
         self._init_ros2_control()
         self.get_logger().info(
-            f'gait_node: {self._params.n_segments} segments, {len(self._gen.names)} joints at '
-            f'{self.get_parameter("rate_hz").value:g} Hz, gait {self._params.gait}, head '
+            f'gait_node: {self._params.n_segments} segments, {len(self._loop.names)} joints '
+            f'at {self._settings.rate_hz:g} Hz, gait {self._params.gait}, head '
             f'correction {self._params.head_correction}')
 
     # Parameters -------------------------------------------------------------------------
-    def _read_cmd_vel_gains(self):
-        n = self.get_parameter('n_segments').value
-        derived = default_cmd_vel_gains(n, self.get_parameter('spacing_m').value)
-        self._omega_gain = self.get_parameter('cmd_vel_omega_gain').value or derived[0]
-        self._gamma_gain = self.get_parameter('cmd_vel_gamma_gain').value or derived[1]
-
     def _gait_params_from(self, changes):
         values = self._fields.values(GaitParams)
         values.update({k: v for k, v in changes.items() if k in _GAIT_FIELDS})
@@ -133,6 +105,8 @@ class GaitNode(Node):
     def _settings_from(self, changes):
         values = self._fields.values(GaitNodeSettings)
         values.update({k: v for k, v in changes.items() if k in values})
+        if 'controller_joints' in values:
+            values['controller_joints'] = tuple(values['controller_joints'])
         return GaitNodeSettings(**values)
 
     def _validate_parameters(self, params):
@@ -145,7 +119,7 @@ class GaitNode(Node):
             self._gait_params_from(changes)
             self._settings_from(changes)
             if 'controller_joints' in changes:
-                controller_order(changes['controller_joints'], self._gen.names)
+                controller_order(changes['controller_joints'], self._loop.names)
         except (TypeError, ValueError) as e:
             return SetParametersResult(successful=False, reason=str(e))
         return SetParametersResult(successful=True)
@@ -154,97 +128,45 @@ class GaitNode(Node):
         names = {p.name for p in params}
         if names & _GAIT_NAMES:
             self._params = self._gait_params_from({})
-            self._gen.set_params(self._params)
-        if 'command_timeout_s' in names:
-            self._watchdog.timeout_s = self.get_parameter('command_timeout_s').value
-        self._read_cmd_vel_gains()
-        self._imu_timeout = self.get_parameter('imu_timeout_s').value
-        self._imu_latency = self.get_parameter('imu_latency_s').value
+            self._loop.set_params(self._params)
+        old = self._settings
+        self._settings = self._settings_from({})
+        self._loop.set_settings(self._settings)
         if names & {'forward_command_topic', 'trajectory_topic', 'controller_joints'}:
             self._make_ros2_control_publishers()
-        if 'rate_hz' in names:
+        if self._settings.rate_hz != old.rate_hz:
             self._timer.cancel()
             self.destroy_timer(self._timer)
-            self._timer = self.create_timer(1.0 / self.get_parameter('rate_hz').value,
+            self._timer = self.create_timer(1.0 / self._settings.rate_hz,
                                             self._tick_guarded)
 
     # Inputs -----------------------------------------------------------------------------
     def _now_s(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _apply_command(self, parsed, topic):
-        if parsed.error:
-            self.get_logger().warning(parsed.error, throttle_duration_sec=2.0)
-            return
-        if parsed.unknown:
-            self.get_logger().warning(
-                f'{topic}: unknown names {list(parsed.unknown)} ignored (known: omega, alpha, '
-                'gamma)', throttle_duration_sec=2.0)
-        if parsed.values:
-            self._gen.command(**parsed.values)
-            self._watchdog.feed(self._now_s())
+    def _log(self, lines: 'tuple[LogLine, ...] | list[LogLine]'):
+        logger = self.get_logger()
+        for level, text in lines:
+            if level == 'info':      # rclpy wants one severity per call site
+                logger.info(text)
+            else:
+                logger.warning(text)
 
     def _on_gait_command(self, msg):
-        self._apply_command(parse_gait_command(msg.name, msg.position), 'gait/command')
+        self._log(self._loop.gait_command(msg.name, msg.position, self._now_s()))
 
     def _on_cmd_vel(self, msg):
-        self._apply_command(twist_to_command(msg.linear.x, msg.angular.z, self._omega_gain,
-                                             self._gamma_gain), 'cmd_vel')
+        self._log(self._loop.cmd_vel(msg.linear.x, msg.angular.z, self._now_s()))
 
     def _on_imu(self, msg):
-        now_s = self._now_s()
-        sample = imu_sample(msg, now_s, self._imu_timeout or 1.0, self._imu_latency)
-        if isinstance(sample, str):
-            # One throttle per kind of problem (field and reason), not per value.
-            kind = 'imu ' + sample.split(' ', 1)[0] + sample.rsplit(' ', 2)[-1]
-            self._warn_once_in(f'head/imu ignored: {sample}', kind, 2.0)
-            return
-        if len(self._imu_queue) >= IMU_QUEUE_MAX:
-            del self._imu_queue[0]
-        self._imu_queue.append(sample)
-
-    def _warn_once_in(self, text, key, period_s, level='warning'):
-        # One warning per key and period: the generator's events and the IMU's problems come
-        # from one call site each, so rclpy's per-site throttle would hide all but one kind.
-        now = self._now_s()
-        last = self._event_logged.get(key)
-        if last is not None and 0.0 <= now - last < period_s:
-            return
-        self._event_logged[key] = now
-        if level == 'info':      # rclpy wants one severity per call site
-            self.get_logger().info(text)
-        else:
-            self.get_logger().warning(text)
+        self._log(self._loop.imu(*imu_reading(msg), self._now_s()))
 
     # Output -----------------------------------------------------------------------------
     def _tick(self):
         now = self.get_clock().now()
-        now_s = now.nanoseconds * 1e-9
-        period = 1.0 / self.get_parameter('rate_hz').value
-        # dt from integer nanoseconds: seconds since 1970 as a float lose 0.2 us, enough
-        # for a slew-limited step to exceed servo_max_speed_rad_s * (stamp difference).
-        if self._last_tick is None or now.nanoseconds < self._last_tick:
-            dt = period if self._last_tick is None else 0.0
-        else:
-            dt = (now.nanoseconds - self._last_tick) * 1e-9
-        self._last_tick = now.nanoseconds
-        if self._watchdog.expired(now_s):
-            self.get_logger().warning(
-                f'no gait/command or cmd_vel for {self._watchdog.timeout_s:g} s: stopping '
-                '(omega -> 0)')
-            self._gen.command(omega=0.0)
-        queue, self._imu_queue = self._imu_queue, []
-        samples = tuple(HeadSensors(yaw, rate, max(0.0, now_s - t)) for t, yaw, rate in queue)
-        out = self._gen.step(dt, samples or None)
-        for level, text in out.events:
-            # Estimates, fallbacks and state changes are rare: all logged; repeated problems
-            # (a bad sample) at most every 5 s per kind.
-            self._warn_once_in(text, text[:32] if level == 'warning' else text, 5.0, level)
-        for flag in out.flags:
-            text = _FLAG_TEXT[flag].format(g=out.correction_g, lim=self._params.joint_limit_rad,
-                                           gt=self._gen.targets['gamma'],
-                                           v=self._params.servo_max_speed_rad_s)
-            self.get_logger().warning(text, throttle_duration_sec=5.0)
+        tick = self._loop.tick(now.nanoseconds)
+        self._log(tick.log)
+        out = tick.output
 
         msg = JointState()
         msg.header.stamp = now.to_msg()
@@ -263,7 +185,7 @@ class GaitNode(Node):
 
     # ros2_control outputs (off by default) ------------------------------------------------
     def _init_ros2_control(self):
-        names = list(self._gen.names)
+        names = list(self._loop.names)
         self._ctrl_pubs = {}
         self._ctrl_order = list(range(len(names)))
         self._fields.declare(GaitNodeSettings, only=('controller_joints',),
@@ -273,15 +195,15 @@ class GaitNode(Node):
     def _make_ros2_control_publishers(self):
         # Raises ValueError (naming controller_joints) at start-up; live changes were
         # checked by _validate_parameters.
-        self._ctrl_order = controller_order(self.get_parameter('controller_joints').value,
-                                            self._gen.names)
+        self._ctrl_order = controller_order(self._settings.controller_joints,
+                                            self._loop.names)
         for pub in self._ctrl_pubs.values():
             self.destroy_publisher(pub)
         self._ctrl_pubs = {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         for key, msg_type in (('forward_command_topic', Float64MultiArray),
                               ('trajectory_topic', JointTrajectory)):
-            topic = self.get_parameter(key).value.strip()
+            topic = getattr(self._settings, key).strip()
             if topic:
                 self._ctrl_pubs[key] = self.create_publisher(msg_type, topic, reliable)
 
@@ -299,7 +221,7 @@ class GaitNode(Node):
             traj.header.stamp = cmd.header.stamp
             traj.joint_names = [cmd.name[i] for i in order]
             # One point, reached one tick from now: the controller streams it.
-            period_ns = int(1e9 / self.get_parameter('rate_hz').value)
+            period_ns = int(1e9 / self._settings.rate_hz)
             point = JointTrajectoryPoint(positions=positions,
                                          velocities=reorder(cmd.velocity, order))
             point.time_from_start.sec, point.time_from_start.nanosec = divmod(period_ns,
@@ -308,30 +230,17 @@ class GaitNode(Node):
             pub.publish(traj)
 
 
-def imu_sample(msg, now_s, timeout_s, latency_s):
+def imu_reading(msg):
     """
-    Return (sample time s, yaw rad or None, yaw rate rad/s) of a sensor_msgs/Imu, or the problem.
+    Unpack a sensor_msgs/Imu for GaitLoop.imu: stamp sec, nanosec, orientation, yaw rate.
 
-    The quaternion is normalised (scaled first, so finite huge components do not overflow);
-    a near-zero or non-finite norm is refused, and orientation_covariance[0] == -1 (no
-    orientation, by the message's convention) gives yaw None. The sample time is the header
-    stamp when it is plausible (0 <= age < timeout_s on the node clock), else the arrival
-    time less latency_s.
+    The orientation is None when orientation_covariance[0] == -1 (no orientation, by the
+    message's convention).
     """
-    w = msg.angular_velocity.z
-    if not math.isfinite(w):
-        return f'angular_velocity.z = {w!r} is not finite'
-    yaw = None
-    if msg.orientation_covariance[0] != -1.0:
-        q = msg.orientation
-        try:
-            yaw = quaternion.yaw(*quaternion.unit(q.x, q.y, q.z, q.w))
-        except ValueError as e:
-            return str(e)
-    stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-    age = now_s - stamp_s
-    t = stamp_s if 0.0 <= age < timeout_s else now_s - latency_s
-    return t, yaw, w
+    q = msg.orientation
+    orientation = None if msg.orientation_covariance[0] == -1.0 else (q.x, q.y, q.z, q.w)
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec, orientation,
+            msg.angular_velocity.z)
 
 
 def main(args=None):

@@ -22,7 +22,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 
-from snake_gait.gait_node import GaitNode, imu_sample
+from snake_gait.gait_node import GaitNode, imu_reading
+from snake_gait.loop import imu_sample
 
 NOW = 1000.0
 
@@ -40,34 +41,38 @@ def imu(yaw=0.0, rate=0.0, scale=1.0, quat=None, absent=False, age=0.03):
     return msg
 
 
+def sample(msg):
+    # What gait_node hands its loop for one head/imu message.
+    return imu_sample(*imu_reading(msg), NOW, 0.2, 0.01)
+
+
 def test_orientation_is_normalised_even_with_huge_components():
     for scale in (1.0, 3.0, 1e-100, 1e300):
-        t, yaw, rate = imu_sample(imu(0.5, 0.2, scale), NOW, 0.2, 0.01)
+        t, yaw, rate = sample(imu(0.5, 0.2, scale))
         assert yaw == pytest.approx(0.5, abs=1e-9)
         assert rate == 0.2
 
 
 def test_bad_orientation_or_gyro_is_refused_with_the_reason():
-    assert 'zero norm' in imu_sample(imu(quat=(0.0, 0.0, 0.0, 0.0)), NOW, 0.2, 0.01)
-    assert 'zero norm' in imu_sample(imu(quat=(1e-200, 0.0, 0.0, 0.0)), NOW, 0.2, 0.01)
-    assert 'not finite' in imu_sample(imu(quat=(math.nan, 0.0, 0.0, 1.0)), NOW, 0.2, 0.01)
-    assert 'not finite' in imu_sample(imu(quat=(math.inf, 0.0, 0.0, 1.0)), NOW, 0.2, 0.01)
-    assert 'angular_velocity.z' in imu_sample(imu(rate=math.nan), NOW, 0.2, 0.01)
-    assert 'angular_velocity.z' in imu_sample(imu(rate=-math.inf), NOW, 0.2, 0.01)
+    assert 'zero norm' in sample(imu(quat=(0.0, 0.0, 0.0, 0.0)))
+    assert 'zero norm' in sample(imu(quat=(1e-200, 0.0, 0.0, 0.0)))
+    assert 'not finite' in sample(imu(quat=(math.nan, 0.0, 0.0, 1.0)))
+    assert 'not finite' in sample(imu(quat=(math.inf, 0.0, 0.0, 1.0)))
+    assert 'angular_velocity.z' in sample(imu(rate=math.nan))
+    assert 'angular_velocity.z' in sample(imu(rate=-math.inf))
 
 
 def test_orientation_covariance_minus_one_means_gyro_only():
     # A bare 6-axis IMU: no orientation (its quaternion is all zero), the gyro still counts.
-    t, yaw, rate = imu_sample(imu(quat=(0.0, 0.0, 0.0, 0.0), rate=0.3, absent=True), NOW, 0.2,
-                              0.01)
+    t, yaw, rate = sample(imu(quat=(0.0, 0.0, 0.0, 0.0), rate=0.3, absent=True))
     assert yaw is None and rate == 0.3
 
 
 def test_sample_time_is_the_stamp_when_plausible_else_arrival_less_the_latency():
-    assert imu_sample(imu(age=0.03), NOW, 0.2, 0.01)[0] == pytest.approx(
+    assert sample(imu(age=0.03))[0] == pytest.approx(
         NOW - 0.03, abs=1e-6)
     for age in (-0.5, 0.25, 1e6):          # future, too old, another clock
-        assert imu_sample(imu(age=age), NOW, 0.2, 0.01)[0] == NOW - 0.01
+        assert sample(imu(age=age))[0] == NOW - 0.01
 
 
 def test_node_estimates_the_gyro_bias_from_a_gyro_only_imu_and_drops_bad_samples(ros, capfd):
@@ -91,9 +96,9 @@ def test_node_estimates_the_gyro_bias_from_a_gyro_only_imu_and_drops_bad_samples
         pub.publish(msg)
 
     timer = ros.probe.create_timer(0.01, send)
-    assert ros.spin_until(lambda: node._gen.gyro_bias is not None, 8.0)
+    assert ros.spin_until(lambda: node._loop.gen.gyro_bias is not None, 8.0)
     ros.probe.destroy_timer(timer)
-    assert node._gen.gyro_bias == pytest.approx(0.02, abs=1e-9)
+    assert node._loop.gen.gyro_bias == pytest.approx(0.02, abs=1e-9)
     ros.spin_for(0.2)
     err = capfd.readouterr().err
     assert err.count('gyro bias estimated') == 1

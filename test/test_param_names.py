@@ -74,7 +74,7 @@ def test_gait_node_maps_old_overrides_and_sets(ros):
     assert node.get_parameter('correction_gain').value == 2.0
     assert node._params.correction_gain == 2.0                # the gait uses it
     assert node.get_parameter('g').value == 2.0               # the old name mirrors it
-    assert node._watchdog.timeout_s == 0.25
+    assert node._loop.watchdog.timeout_s == 0.25
     # `ros2 param set gait_node h 3.0`: the new name follows (and the gait with it).
     assert node.set_parameters([Parameter('h', value=3.0)])[0].successful
     assert node.get_parameter('correction_phase').value == 3.0

@@ -39,6 +39,8 @@ import numpy as np
 from snake_gait import quaternion
 from snake_gait.corrections import HeadSensors
 from snake_gait.generator import GaitGenerator
+from snake_gait.loop import GaitLoop
+from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.validation import in_range
 from snake_sim.evaluation.metrics import compute_metrics
 from snake_sim.physics.params import SimParams
@@ -148,7 +150,7 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
         wall0 = time.perf_counter()
         next_report = wall0 + 0.5
         if pipeline:
-            tick = _PipelineTick(sim, gen, cmd_rate, command_extrapolation_s)
+            tick = _PipelineTick(sim, gen, gait_params, cmd_rate, command_extrapolation_s)
         done = False
         for i in range(n_steps):
             if pipeline:
@@ -204,35 +206,36 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
 
 
 class _PipelineTick:
-    """The gait_node + sim_node loop in sim-owned time, one physics step at a time."""
+    """
+    The gait_node + sim_node loop in sim-owned time, one physics step at a time.
 
-    def __init__(self, sim, gen, rate_hz, extrapolation_s):
+    The gait side is gait_node's own loop (snake_gait.loop.GaitLoop): its dt rule on
+    integer-nanosecond tick times, its IMU sample rule (the stamp sim_node would put on each
+    sample, its age at the tick) and its watchdog.
+    """
+
+    def __init__(self, sim, gen, params, rate_hz, extrapolation_s):
         self.sim = sim
-        self.gen = gen
-        self.period_s = 1.0 / rate_hz
+        self.loop = GaitLoop(params, GaitNodeSettings(rate_hz=rate_hz), generator=gen)
         self._period_ns = int(round(1e9 / rate_hz))
-        self._last_tick_s = None
         self.imu = ImuModel(sim.params)
         self.follower = CommandFollower(len(sim.joint_names), extrapolation_s)
         self.k = 1                     # the next gait tick is at k periods
-        self.pending = []              # IMU samples delivered since the last gait tick
         self.ticked = False
         self._dt = sim.params.dt_s
 
     def before_step(self, out):
         """Tick the gait if its time has come before the next physics step; apply targets."""
         sim = self.sim
-        # Tick times as gait_node sees them on /clock (integer ns) and its dt rule: one
-        # period first, then the difference of the clock readings.
-        t_tick = (self.k * self._period_ns) * 1e-9
+        # Tick times as gait_node sees them on /clock (integer ns).
+        t_ns = self.k * self._period_ns
+        t_tick = t_ns * 1e-9
         # sim_node steps every physics step up to the period's end, publishes the clock,
         # and gait_node's timer ticks at that clock: the gait runs once the next physics
         # step would pass its tick time.
         self.ticked = sim.time_s + self._dt > t_tick + 1e-9
         if self.ticked:
-            dt = self.period_s if self._last_tick_s is None else t_tick - self._last_tick_s
-            self._last_tick_s = t_tick
-            out = self.gen.step(dt, sensors=self._sensors(t_tick))
+            out = self.loop.tick(t_ns).output
             # The command is for the tick's time, which lies between physics steps.
             self.follower.command(t_tick, out.positions, out.velocities)
             self.k += 1
@@ -245,20 +248,15 @@ class _PipelineTick:
 
     def after_step(self):
         """Let the IMU model take and deliver its samples for the step just made."""
-        got = self.imu.update(self.sim.time_s, self.sim.imu)
-        if got:
-            self.pending.extend(got)
-
-    def _sensors(self, t_tick):
-        # Every sample delivered since the last tick, oldest first, each with its age: what
-        # gait_node hands the gait from head/imu.
-        samples, self.pending = self.pending, []
-        if not samples:
-            return None
-        return tuple(HeadSensors(yaw_rad=None if s.orientation is None
-                                 else quaternion.yaw(*s.orientation),
-                                 yaw_rate_rad_s=s.angular_velocity[2],
-                                 age_s=t_tick - s.t_s) for s in samples)
+        for s in self.imu.update(self.sim.time_s, self.sim.imu):
+            # Stamped as sim_node stamps it (sim time, integer ns); it reaches gait_node at
+            # its delivery time, never before its stamp.
+            stamp_ns = int(round(s.t_s * 1e9))
+            sec, nanosec = divmod(stamp_ns, 10**9)
+            arrival_ns = int(round(s.delivery_s * 1e9))
+            now_s = (sec + nanosec * 1e-9 if arrival_ns <= stamp_ns
+                     else arrival_ns * 1e-9)
+            self.loop.imu(sec, nanosec, s.orientation, s.angular_velocity[2], now_s)
 
 
 def _idle_output(sim):

@@ -21,9 +21,10 @@ and a driver object feeds them, at those times mapped onto simulation time, into
 pure cores the nodes use:
 
 - joy -> snake_gait.teleop.Teleop (deadman, turbo, alpha steps, mode buttons, joy watchdog)
-  -> the gait node's rules (command watchdog) -> GaitGenerator -> the simulated servos;
-- gait/command -> snake_gait.commands.parse_gait_command and CommandWatchdog ->
-  GaitGenerator -> the simulated servos;
+  -> gait_node's loop (snake_gait.loop.GaitLoop: its command watchdog) -> the simulated
+  servos;
+- gait/command -> snake_gait.commands.parse_gait_command -> gait_node's loop -> the
+  simulated servos;
 - joint_commands -> the simulated servos directly (sim_node's rules: a bad message is
   rejected whole; between messages the targets follow the message's velocity for up to
   extrapolation_s, then hold).
@@ -44,12 +45,13 @@ import re
 
 import numpy as np
 
-from snake_gait.commands import CommandWatchdog
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_gait_command
 from snake_gait.commands import parse_joint_targets
-from snake_gait.generator import GaitGenerator
+from snake_gait.commands import ParsedCommand
 from snake_gait.generator import GaitOutput
+from snake_gait.loop import GaitLoop
+from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.teleop import next_in_cycle
 from snake_gait.teleop import Teleop
 from snake_gait.teleop import TeleopParams
@@ -64,7 +66,7 @@ JOY_TYPE = 'sensor_msgs/msg/Joy'
 JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
 JOY_CONFIGS = ('game_controller', 'xbox', 'ps4')         # config/teleop/<name>.yaml
 DEFAULT_TAIL_S = 3.0
-DEFAULT_COMMAND_TIMEOUT_S = 0.5      # gait_node's command_timeout_s
+DEFAULT_COMMAND_TIMEOUT_S = GaitNodeSettings.command_timeout_s   # gait_node's default
 DEFAULT_EXTRAPOLATION_S = 0.05       # sim_node's command_extrapolation_s
 _EPS_S = 1e-9
 _JOINT_NAME = re.compile(r'^joint_(\d+)_(yaw|pitch)$')
@@ -366,32 +368,20 @@ class _Feed:
         return t, msg
 
 
-class _GaitNodeInputs:
-    """gait_node's input rules: commands set targets; its watchdog ramps omega to 0."""
-
-    def __init__(self, generator, timeout_s, stats):
-        self.gen = generator
-        self.watchdog = CommandWatchdog(timeout_s)
-        self.stats = stats
-
-    def apply(self, values, now_s):
-        self.gen.command(**values)
-        self.watchdog.feed(now_s)
-
-    def tick(self, now_s):
-        if self.watchdog.expired(now_s):
-            self.gen.command(omega=0.0)
-            self.stats.watchdog_stops_s.append(now_s)
-
-
 class _GaitDriver:
-    """Common part of the joy and gait/command drivers: a GaitGenerator fed on time."""
+    """
+    Common part of the joy and gait/command drivers: gait_node's loop fed on time.
+
+    The loop is gait_node's own (snake_gait.loop.GaitLoop): commands set its targets and feed
+    its watchdog, which ramps omega to 0 after a silence.
+    """
 
     def __init__(self, recording, gait_params, stats, start_offset_s, command_timeout_s):
-        self.gen = GaitGenerator(gait_params)
+        self.loop = GaitLoop(gait_params,
+                             GaitNodeSettings(command_timeout_s=command_timeout_s))
+        self.gen = self.loop.gen
         self.stats = stats
         self._feed = _Feed(recording, start_offset_s)
-        self._node = _GaitNodeInputs(self.gen, command_timeout_s, stats)
         self._t = 0.0
 
     # What an on_step hook may use, as on a GaitGenerator.
@@ -411,15 +401,21 @@ class _GaitDriver:
 
     def set_params(self, params):
         """Change the parameters, as GaitGenerator.set_params."""
-        self.gen.set_params(params)
+        self.loop.set_params(params)
 
     def step(self, dt, sensors=None):
         """Deliver what is due at the current sim time, then advance the gait by dt."""
         now = self._t
         self._deliver(now)
-        self._node.tick(now)
+        tick = self.loop.step(dt, now, sensors)
+        if tick.watchdog_stopped:
+            self.stats.watchdog_stops_s.append(now)
         self._t = now + dt
-        return self.gen.step(dt, sensors)
+        return tick.output
+
+    def _apply(self, values, t):
+        # What the loop would log the stats have already counted.
+        self.loop.apply(ParsedCommand(values), 'gait/command', t)
 
     def _deliver(self, now_s):
         while self._feed.next_time() <= now_s + _EPS_S:
@@ -429,7 +425,7 @@ class _GaitDriver:
         current = getattr(self.gen.params, field)
         target = next_in_cycle(current, cycle)
         try:
-            self.gen.set_params(self.gen.params.replace(**{field: target}))
+            self.loop.set_params(self.gen.params.replace(**{field: target}))
         except ValueError as e:
             self.stats.warning(f'{field}_refused', now_s, f'cannot switch {field} to '
                                f'{target}: {e}')
@@ -456,7 +452,7 @@ class GaitCommandDriver(_GaitDriver):
             self.stats.warning('unknown_names', t, f'gait/command names {list(parsed.unknown)} '
                                'are not gait inputs (omega, alpha, gamma): ignored')
         self.stats.used += 1
-        self._node.apply(parsed.values, t)
+        self._apply(parsed.values, t)
 
 
 class JoyDriver(_GaitDriver):
@@ -495,7 +491,7 @@ class JoyDriver(_GaitDriver):
             self.stats.warning(problem.key, t, problem.message)
         if out.command is not None:
             c = out.command
-            self._node.apply({'omega': c.omega, 'alpha': c.alpha, 'gamma': c.gamma}, t)
+            self._apply({'omega': c.omega, 'alpha': c.alpha, 'gamma': c.gamma}, t)
         p = self.teleop.params
         if out.cycle_gait:
             self._switch('gait', p.gait_cycle, t)

@@ -200,7 +200,7 @@ def test_fuzz_gait_node_head_imu(ros):
     feed = Feeder(ros, node, Imu, 'head/imu', '_on_imu', qos_profile_sensor_data)
     msgs = fuzz(ros, node, feed, imus(), out, 'gait_node', 'head/imu')
     check_gait_outputs(msgs)
-    state = node._gen
+    state = node._loop.gen
     assert all_finite([state.targets[k] for k in ('omega', 'alpha', 'gamma')])
 
 

@@ -109,7 +109,7 @@ def test_gait_node_rejects_a_huge_gait_command_by_its_size_without_stalling(ros)
     assert feed.send(js(HUGE_NAMES, [0.0] * len(HUGE_NAMES)), settle_s=0.2)
     assert node.longest_s['_on_gait_command'] < 0.5      # was 1.75 s
     assert out.longest_gap_s(start) < 0.75
-    assert node._gen.targets['omega'] == 3.0              # nothing applied
+    assert node._loop.gen.targets['omega'] == 3.0              # nothing applied
     assert node._guard.failures == {}
 
 
@@ -117,7 +117,7 @@ def test_a_callback_that_raises_is_caught_logged_and_the_node_keeps_publishing(r
     node = make_gait(ros)
     out = Watch(ros, JointState, 'joint_commands')
     assert ros.spin_until(lambda: len(out.msgs) > 2, 3.0)
-    real_step = node._gen.step
+    real_step = node._loop.gen.step
     calls = []
 
     def step_that_fails_once(*args):
@@ -125,7 +125,7 @@ def test_a_callback_that_raises_is_caught_logged_and_the_node_keeps_publishing(r
         if len(calls) == 1:
             raise RuntimeError('injected fault')
         return real_step(*args)
-    node._gen.step = step_that_fails_once
+    node._loop.gen.step = step_that_fails_once
     n = len(out.msgs)
     assert ros.spin_until(lambda: len(out.msgs) > n + 5, 3.0), 'the node died with its tick'
     assert node._guard.failures == {'tick': 1}
