@@ -228,7 +228,8 @@ def test_bad_parameters_are_refused_by_name(ros):
     assert rig.node._core.params.stop_distance_m == 0.5
 
 
-def test_config_seek_yaml_holds_every_parameter_of_both_nodes(ros):
+def test_config_seek_yaml_loads_into_both_nodes_and_sets_the_seek_scene(ros):
+    # What differs from the defaults, only (test_config_files): both nodes take the file.
     data = yaml.safe_load((pathlib.Path(__file__).resolve().parents[1] / 'config' /
                            'seek.yaml').read_text())
     assert set(data) == {'/**/target_node', '/**/seek_node', '/**/sim_node'}
@@ -236,14 +237,8 @@ def test_config_seek_yaml_holds_every_parameter_of_both_nodes(ros):
         values = data[key]['ros__parameters']
         node = cls(context=ros.context, parameter_overrides=[
             Parameter(k, value=v) for k, v in values.items()])
-        ignored = ('use_sim_time', 'start_type_description_service')
-        declared = {n for n in node._parameters if n not in ignored}
-        assert declared == set(values), f'{key}: {declared ^ set(values)}'
         for name, value in values.items():
             assert node.get_parameter(name).value == value, name
         node.destroy_node()
-    # The file's seek values are SeekParams' defaults (one statement of the tuning).
-    seek = data['/**/seek_node']['ros__parameters']
-    assert SeekParams(**{k: seek[k] for k in SeekParams.__dataclass_fields__}) == SeekParams()
     assert SimParams(objects=data['/**/sim_node']['ros__parameters']['scene']).objects == (
         'seek',)
