@@ -66,7 +66,7 @@ def achieved_rate(protocol, seconds, readback, tmp):
     path = os.path.join(tmp, f'bench_{protocol}')
     port = PtyPort(emu, path)
     chans = CHANNELS[protocol]
-    cfg = LinkConfig(port=path, baud=BAUD, frame_rate_hz=10000.0, readback=readback,
+    cfg = LinkConfig(port=path, baud=BAUD, frame_rate_hz=1000.0, readback=readback,
                      query_rate_hz=10.0 if readback else 0.0, keepalive_s=0.0,
                      min_backoff_s=0.05)
     link = ServoLink(make_protocol(protocol), chans, [1500.0] * 16, [1e6] * 16, cfg)

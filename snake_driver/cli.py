@@ -36,23 +36,26 @@ import time
 from snake_driver.calibration import check_fits_protocol, default_calibration_path
 from snake_driver.calibration import load_calibration
 from snake_driver.link import LinkConfig, ServoLink
-from snake_driver.protocols import make_protocol, PROTOCOLS
-from snake_gait.cli_support import finite, number, positive, run_main
-from snake_gait.joints import DEFAULT_N_SEGMENTS, joint_names
+from snake_driver.node_settings import DriverSettings
+from snake_driver.protocols import make_protocol
+from snake_gait.cli_support import finite, from_field, number, positive, run_main
+from snake_gait.joints import joint_names
 
 
 def _parser():
     ap = argparse.ArgumentParser(prog='snake-servo', description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog='See docs/driver.md, "Calibrating your robot".')
-    ap.add_argument('--port', default='/dev/ttyUSB0', help='serial device (default %(default)s)')
-    ap.add_argument('--baud', type=number(300, 10_000_000, 'bit/s', kind=int), default=115200,
+    # The settings driver_node has too: its defaults, ranges and choices.
+    ap.add_argument('--port', **from_field(DriverSettings, 'port'),
+                    help='serial device (default %(default)s)')
+    ap.add_argument('--baud', **from_field(DriverSettings, 'baud'),
                     help='bit/s (default %(default)s)')
-    ap.add_argument('--protocol', default='ssc32', choices=PROTOCOLS,
+    ap.add_argument('--protocol', **from_field(DriverSettings, 'protocol'),
                     help='controller protocol (default %(default)s)')
     ap.add_argument('--calibration', default='',
                     help='calibration YAML (default: the packaged seed_robot.yaml)')
-    ap.add_argument('--n-segments', type=number(2, 64, kind=int), default=DEFAULT_N_SEGMENTS,
+    ap.add_argument('--n-segments', **from_field(DriverSettings, 'n_segments'),
                     help='snake segments (default %(default)s)')
     ap.add_argument('--speed-deg-s', type=positive(float, 3600.0, 'deg/s'), default=60.0,
                     help='joint speed for moves, deg/s (default %(default)s)')

@@ -35,13 +35,16 @@ timeout, and the thread sleeps on its stop Event.
 
 import collections
 import dataclasses
+import math
 import threading
 import time
 import typing
 
 from snake_driver.commands import step_limit
+from snake_driver.node_settings import DriverSettings
 from snake_driver.protocols import line_time_s, max_frame_rate_hz, ProtocolError
 from snake_driver.protocols import Protocol, Query, QueryResult
+from snake_gait.fields import field, validate
 from snake_gait.validation import in_range
 
 # How far ahead of the line's real pace the writer may run (s): the UART's buffer absorbs it,
@@ -50,6 +53,12 @@ _PACING_SLACK_S = 0.005
 # A real controller that was reset reads pulses again once re-initialised; one that still
 # reads none after this many re-initialisations in a row is not answering for real.
 _MAX_RESETS_IN_ROW = 3
+
+
+def _driver_field(name: str) -> typing.Any:
+    # One statement of each setting: the field of DriverSettings, its default and metadata.
+    f = DriverSettings.__dataclass_fields__[name]
+    return dataclasses.field(default=f.default, metadata=f.metadata)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,36 +73,34 @@ class LinkConfig:
     row that mean the link is lost; min_backoff_s / max_backoff_s: reconnect delays (doubling);
     keepalive_s: resend the held positions this often when nothing changes (0 = never);
     write_timeout_s: pyserial write timeout; bits_per_byte: 10 for 8N1.
-    Raises ValueError naming the field when a value is out of range.
+    Defaults and ranges are driver_node's (snake_driver.node_settings.DriverSettings) for
+    what it sets. Raises ValueError naming the field when a value is out of range.
     """
 
-    port: str = '/dev/ttyUSB0'
-    baud: int = 115200
-    frame_rate_hz: float = 50.0
-    readback: bool = True
-    query_rate_hz: float = 10.0
-    reply_timeout_s: float = 0.1
-    max_missed_replies: int = 3
-    min_backoff_s: float = 0.5
-    max_backoff_s: float = 5.0
-    keepalive_s: float = 1.0
-    write_timeout_s: float = 0.5
-    bits_per_byte: int = 10
+    # The settings driver_node has: DriverSettings' defaults, ranges and descriptions.
+    port: str = _driver_field('port')
+    baud: int = _driver_field('baud')
+    frame_rate_hz: float = _driver_field('frame_rate_hz')
+    readback: bool = _driver_field('readback')
+    query_rate_hz: float = _driver_field('query_rate_hz')
+    reply_timeout_s: float = _driver_field('reply_timeout_s')
+    min_backoff_s: float = _driver_field('reconnect_min_backoff_s')
+    max_backoff_s: float = _driver_field('reconnect_max_backoff_s')
+    # The link's own (no parameter of the node).
+    max_missed_replies: int = field(3, 'unanswered queries in a row that mean the link is '
+                                    'lost', '', 1, 1000)
+    keepalive_s: float = field(1.0, 'resend the held positions this often when nothing '
+                               'changes', 's', 0.0, 3600.0, note='0.0 = never')
+    write_timeout_s: float = field(0.5, 'pyserial write timeout', 's', 0.0, 60.0,
+                                   low_open=True)
+    bits_per_byte: int = field(10, 'bits on the line per byte (10 for 8N1)', '', 7, 12)
 
     def __post_init__(self) -> None:
         if not isinstance(self.port, str) or not self.port:
             raise ValueError(f'port = {self.port!r} is not allowed: it must be a device path')
-        in_range('baud', self.baud, 300, 10_000_000, unit='bit/s')
-        in_range('frame_rate_hz', self.frame_rate_hz, 0.0, 10000.0, low_open=True, unit='Hz')
-        in_range('query_rate_hz', self.query_rate_hz, 0.0, 1000.0, unit='Hz')
-        in_range('reply_timeout_s', self.reply_timeout_s, 0.0, 10.0, low_open=True, unit='s')
-        in_range('max_missed_replies', self.max_missed_replies, 1, 1000)
-        in_range('min_backoff_s', self.min_backoff_s, 0.0, 3600.0, low_open=True, unit='s')
-        in_range('max_backoff_s', self.max_backoff_s, self.min_backoff_s, 3600.0, unit='s '
+        validate(self)
+        in_range('max_backoff_s', self.max_backoff_s, self.min_backoff_s, math.inf, unit='s '
                  '(at least min_backoff_s)')
-        in_range('keepalive_s', self.keepalive_s, 0.0, 3600.0, unit='s')
-        in_range('write_timeout_s', self.write_timeout_s, 0.0, 60.0, low_open=True, unit='s')
-        in_range('bits_per_byte', self.bits_per_byte, 7, 12)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -59,6 +59,25 @@ def number(low=-math.inf, high=math.inf, unit='', kind=float, low_open=False,
     return parse
 
 
+def from_field(cls, name):
+    """
+    Return add_argument keywords for the dataclass field name of cls: default, type, choices.
+
+    The default, the range and the choices are the field's (snake_gait.fields metadata), so
+    a command line and the node that has the same setting cannot disagree.
+    """
+    f = cls.__dataclass_fields__[name]
+    spec = f.metadata['spec']
+    out = {'default': f.default}
+    if spec.choices is not None:
+        out['choices'] = spec.choices
+    elif type(f.default) in (int, float) and spec.has_range and not spec.dependent:
+        out['type'] = number(-math.inf if spec.low is None else spec.low,
+                             math.inf if spec.high is None else spec.high, spec.unit,
+                             type(f.default), spec.low_open, spec.high_open)
+    return out
+
+
 def positive(kind=float, high=math.inf, unit=''):
     """Return an argparse type for a finite number above 0 (and at most high)."""
     def parse(text):
