@@ -23,6 +23,7 @@ register_correction(name, factory).
 
 import typing
 
+from snake_gait import registry
 from snake_gait.adaptive import FeedbackCorrection, TunedCorrection
 from snake_gait.corrections import Correction
 from snake_gait.corrections import FixedCorrection, KinematicCorrection, OffCorrection
@@ -44,22 +45,28 @@ _MODES: dict[str, Factory] = {
 def register_correction(name: str, factory: Factory) -> None:
     """Add a correction mode: factory(params) returns an object with gains() and trim()."""
     _MODES[name] = factory
+    registry.add_correction(name)
 
 
 def correction_modes() -> tuple[str, ...]:
     """Return the names of the correction modes available, in a stable order."""
-    return tuple(_MODES)
+    return registry.correction_modes()
 
 
 def make_correction(params: 'GaitParams') -> Correction:
-    """Return the correction object for params.head_correction."""
-    return _MODES[params.head_correction](params)
+    """
+    Return the correction object for params.head_correction.
+
+    Raises ValueError, naming the mode, if it cannot be built (a missing or mismatched
+    table): GaitParams only checks the name, the mode's own needs are checked here.
+    """
+    try:
+        return _MODES[params.head_correction](params)
+    except FileNotFoundError as e:
+        raise ValueError(f'head_correction = {params.head_correction!r} cannot be used: '
+                         f'{e}') from None
 
 
 def check_correction(params: 'GaitParams') -> None:
     """Raise ValueError if the correction mode cannot be built (e.g. a missing table)."""
-    try:
-        make_correction(params)
-    except FileNotFoundError as e:
-        raise ValueError(f'head_correction = {params.head_correction!r} cannot be used: '
-                         f'{e}') from None
+    make_correction(params)

@@ -34,6 +34,7 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 from snake_gait.callback_guard import CallbackGuard
+from snake_gait.correction_modes import check_correction
 from snake_gait.fields import aliases
 from snake_gait.loop import GaitLoop, LogLine
 from snake_gait.node_settings import GaitNodeSettings
@@ -100,7 +101,11 @@ class GaitNode(Node):
     def _gait_params_from(self, changes):
         values = self._fields.values(GaitParams)
         values.update({k: v for k, v in changes.items() if k in _GAIT_FIELDS})
-        return GaitParams(**values)
+        params = GaitParams(**values)
+        # GaitParams checks the mode's name; whether it can be built (its table) is checked
+        # here, before a change is accepted.
+        check_correction(params)
+        return params
 
     def _settings_from(self, changes):
         values = self._fields.values(GaitNodeSettings)

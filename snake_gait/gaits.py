@@ -39,6 +39,8 @@ import typing
 
 import numpy as np
 
+from snake_gait import registry
+
 if typing.TYPE_CHECKING:
     from snake_gait.params import GaitParams
 
@@ -78,11 +80,12 @@ def register_gait(name: str, factory: typing.Callable[['GaitParams'], Gait],
     if not isinstance(name, str) or not name:
         raise ValueError(f'gait name = {name!r} is not allowed: it must be a non-empty string')
     _GAITS[name] = GaitInfo(factory, tuple(fields), bool(head_correction))
+    registry.add_gait(name)
 
 
 def gait_names() -> tuple[str, ...]:
     """Return the names of the registered gaits, in registration order."""
-    return tuple(_GAITS)
+    return registry.gait_names()
 
 
 def gait_info(name: str) -> GaitInfo:

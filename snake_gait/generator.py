@@ -430,18 +430,22 @@ class GaitGenerator:
         """
         Change the parameters live; omega/alpha/gamma targets follow the ones that changed.
 
-        Raises ValueError if n_segments changes (that needs a new generator).
+        Raises ValueError if n_segments changes (that needs a new generator) or the
+        correction mode cannot be built (a missing table); then nothing changes.
         """
         if params.n_segments != self._params.n_segments:
             raise ValueError(f'n_segments = {params.n_segments!r} cannot change while running '
                              f'(it is {self._params.n_segments}): restart the gait')
+        shape = None
+        if _shape_key(params) != self._mix[-1][0].key:
+            shape = self._new_shape(params, self._mix[-1][0])
         old = self._params
         self._params = params
         for name in ('omega', 'alpha', 'gamma'):
             if getattr(params, name) != getattr(old, name):
                 self._target[name] = getattr(params, name)
-        if _shape_key(params) != self._mix[-1][0].key:
-            self._mix.append([self._new_shape(params, self._mix[-1][0]), 0.0])
+        if shape is not None:
+            self._mix.append([shape, 0.0])
             if params.transition_s <= 0.0:
                 self._mix = [[self._mix[-1][0], 1.0]]
 

@@ -26,15 +26,13 @@ import math
 import typing
 
 from snake_gait import serpenoid
-from snake_gait.correction_modes import check_correction, correction_modes
 from snake_gait.fields import accept_old_names, dep, field, ref, validate
-from snake_gait.gaits import gait_names
+from snake_gait.registry import correction_modes, gait_names, OMEGA_MAX_RAD_S
 from snake_gait.validation import one_of
 
 # The gaits registered at import (snake_gait.gaits); validation asks the registry itself, so
 # a gait registered later is accepted too.
 GAITS = gait_names()
-OMEGA_MAX_RAD_S = 6.0 * math.pi
 FEEDBACK_HARMONICS_MAX = 12
 
 
@@ -183,7 +181,6 @@ class GaitParams:
                 f'alpha + |gamma| = {self.alpha + abs(self.gamma):.4f} rad is not allowed: it '
                 f'must not exceed joint_limit_rad = {lim:.4f} rad (alpha = {self.alpha!r}, '
                 f'gamma = {self.gamma!r})')
-        check_correction(self)
 
     @classmethod
     def from_winding(cls, a: float, kn: float = 1.0, n_segments: int = 9,

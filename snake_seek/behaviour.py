@@ -44,7 +44,7 @@ import math
 import typing
 
 from snake_gait.fields import field, ref, validate
-from snake_gait.params import OMEGA_MAX_RAD_S
+from snake_gait.registry import OMEGA_MAX_RAD_S
 
 STATES = ('idle', 'approach', 'arrived', 'lost', 'search')
 THESIS_ALPHA_RAD = 0.7163        # 41.04 deg: winding angle pi/3 at kn 1, 9 segments

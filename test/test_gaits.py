@@ -21,7 +21,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from snake_gait import gaits
+from snake_gait import gaits, registry
 from snake_gait.generator import GaitGenerator, joint_targets
 from snake_gait.params import GaitParams
 
@@ -62,6 +62,7 @@ def test_a_registered_gait_runs_in_the_generator_and_blends_in():
         assert_allclose(out.positions[N:], 0.0, atol=1e-12)
     finally:
         del gaits._GAITS['test_standing']
+        registry._GAITS.remove('test_standing')
 
 
 def test_register_gait_rejects_a_bad_name():

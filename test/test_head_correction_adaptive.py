@@ -73,15 +73,21 @@ def test_tuned_mode_follows_the_table_live(tmp_path):
 
 
 def test_tuned_without_a_table_is_a_clear_error(tmp_path):
+    # GaitParams checks the name; building the mode (the generator, gait_node) its table.
+    p = GaitParams(head_correction='tuned', correction_table=str(tmp_path / 'none.yaml'))
     with pytest.raises(ValueError) as err:
-        GaitParams(head_correction='tuned', correction_table=str(tmp_path / 'none.yaml'))
+        GaitGenerator(p)
     assert 'tuned' in str(err.value) and 'none.yaml' in str(err.value)
 
 
 def test_table_for_another_beta_is_refused(tmp_path):
     path = write_table(tmp_path / 't.yaml', beta_rad=1.0)
     with pytest.raises(ValueError, match='snake-tune'):
-        GaitParams(head_correction='tuned', correction_table=path)
+        GaitGenerator(GaitParams(head_correction='tuned', correction_table=path))
+    gen = GaitGenerator(GaitParams())
+    with pytest.raises(ValueError, match='snake-tune'):
+        gen.set_params(GaitParams(head_correction='tuned', correction_table=path))
+    assert gen.params.head_correction == 'off'          # a refused change changes nothing
 
 
 def test_travel_direction_ignores_the_wave_and_follows_a_turn():

@@ -16,7 +16,8 @@
 The package layout: no import circles, and the launch helpers need no simulator.
 
 Imports are read from the source (every import statement, including those inside
-functions), so a circle hidden behind a late import is found too.
+functions and under typing.TYPE_CHECKING), so a circle hidden behind a late import or in
+the types only is found too.
 """
 
 import ast
@@ -44,23 +45,16 @@ def modules():
     return out
 
 
-def _type_checking_only(tree):
-    """Return the ids of the nodes under `if typing.TYPE_CHECKING:` (never run: no circle)."""
-    out = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.If) and 'TYPE_CHECKING' in ast.unparse(node.test):
-            out |= {id(n) for stmt in node.body for n in ast.walk(stmt)}
-    return out
-
-
 def imports_of(path, known):
-    """Return the modules of the tree that path imports at run time (any nesting level)."""
+    """
+    Return the modules of the tree that path imports (any nesting level).
+
+    The imports under `if typing.TYPE_CHECKING:` count too: mypy reads them, and a circle
+    through them is a circle of the types.
+    """
     found = set()
     tree = ast.parse(path.read_text(), str(path))
-    skip = _type_checking_only(tree)
     for node in ast.walk(tree):
-        if id(node) in skip:
-            continue
         if isinstance(node, ast.Import):
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
@@ -108,6 +102,7 @@ def test_the_packages_are_found():
     graph = import_graph()
     assert 'snake_sim.physics.sim' in graph
     assert 'snake_gait.adaptive' in graph['snake_gait.correction_modes']
+    assert 'snake_gait.params' in graph['snake_gait.gaits']          # a type-only import
 
 
 def test_no_import_circles():
@@ -148,3 +143,24 @@ def test_module_name():
     assert module_name(ROOT / 'snake_sim' / 'physics' / 'sim.py') == 'snake_sim.physics.sim'
     assert module_name(ROOT / 'snake_sim' / '__init__.py') == 'snake_sim'
     assert isinstance(ROOT, pathlib.Path)
+
+
+def _imported_by(module):
+    code = (f'import sys; import {module}; print(sorted(m for m in sys.modules '
+            "if m.startswith('snake_') or m in ('numpy', 'yaml')))")
+    r = subprocess.run([sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=60, check=True)
+    return set(ast.literal_eval(r.stdout.strip()))
+
+
+def test_the_parameters_know_the_names_without_the_strategies():
+    # params reads the name lists (snake_gait.registry), never the gaits or the modes; the
+    # lists hold every built-in strategy.
+    loaded = _imported_by('snake_gait.params')
+    assert not loaded & {'snake_gait.gaits', 'snake_gait.correction_modes',
+                         'snake_gait.adaptive', 'yaml'}, loaded
+    from snake_gait import correction_modes, gaits, registry
+    assert registry.gait_names() == tuple(gaits._GAITS)
+    assert registry.correction_modes() == tuple(correction_modes._MODES)
+    # the seek behaviour needs one limit of the gait, not its maths
+    assert not _imported_by('snake_seek.behaviour') & {'numpy', 'yaml', 'snake_gait.params'}
