@@ -31,10 +31,9 @@ import typing
 
 import numpy as np
 
-from snake_gait.correction_tables import table_for
+from snake_gait.correction_tables import read_table, table_for
 from snake_gait.corrections import GaitState, KinematicCorrection, Samples
 from snake_gait.resources import resolve
-import yaml
 
 if typing.TYPE_CHECKING:
     from snake_gait.params import GaitParams
@@ -86,10 +85,7 @@ class CorrectionTable:
     @classmethod
     def load(cls, path: str) -> 'CorrectionTable':
         """Read a table written by snake-tune; raises ValueError naming the file and the key."""
-        with open(path) as f:
-            data = yaml.safe_load(f)
-        if not isinstance(data, dict):
-            raise ValueError(f'{path}: not a correction table (expected a mapping)')
+        data = read_table(path)
         missing = [k for k in ('alpha_rad', 'omega_rad_s', 'g', 'h') if k not in data]
         if missing:
             raise ValueError(f'{path}: missing key(s) {missing}')

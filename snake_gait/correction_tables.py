@@ -38,7 +38,7 @@ TABLE_DIR = 'head_correction_tables'
 BETA_TOLERANCE_RAD = 1e-6
 # Relative difference of a geometry field beyond which a table is called a mismatch.
 GEOMETRY_TOLERANCE = 1e-3
-_META: dict[str, tuple[int, dict[str, typing.Any]]] = {}
+_READ: dict[str, tuple[int, dict[str, typing.Any]]] = {}
 
 
 def packaged_tables() -> list[str]:
@@ -54,24 +54,35 @@ def packaged_tables() -> list[str]:
     return out
 
 
-def table_meta(path: str) -> dict[str, typing.Any]:
+def read_table(path: str) -> dict[str, typing.Any]:
     """
-    Return the metadata of the table at path: n_segments, beta_rad, kn, sim_params.
+    Return the contents of the correction-table file at path (a mapping; do not change it).
 
-    Cached by path and modification time. Raises OSError or ValueError for an unreadable file.
+    The one reader of the table YAML (the tuned mode's CorrectionTable.load and table_meta
+    use it), cached by path and modification time. Raises OSError for an unreadable file,
+    yaml.YAMLError for one that is not YAML, ValueError for one that is not a mapping.
     """
     stamp = os.stat(path).st_mtime_ns
-    hit = _META.get(path)
+    hit = _READ.get(path)
     if hit is not None and hit[0] == stamp:
         return hit[1]
     with open(path) as f:
         data = yaml.safe_load(f)
     if not isinstance(data, dict):
         raise ValueError(f'{path}: not a correction table (expected a mapping)')
-    meta = {'n_segments': data.get('n_segments'), 'beta_rad': data.get('beta_rad'),
+    _READ[path] = (stamp, data)
+    return data
+
+
+def table_meta(path: str) -> dict[str, typing.Any]:
+    """
+    Return the metadata of the table at path: n_segments, beta_rad, kn, sim_params.
+
+    Raises OSError, yaml.YAMLError or ValueError for an unreadable file (read_table).
+    """
+    data = read_table(path)
+    return {'n_segments': data.get('n_segments'), 'beta_rad': data.get('beta_rad'),
             'kn': data.get('kn'), 'sim_params': dict(data.get('sim_params') or {})}
-    _META[path] = (stamp, meta)
-    return meta
 
 
 def matches(meta: dict[str, typing.Any], n_segments: int, beta_rad: float) -> bool:
