@@ -34,7 +34,7 @@ the lifecycle and calibration.
 import dataclasses
 import sys
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
@@ -48,6 +48,7 @@ from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import maestro_error_text, make_protocol
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import CommandWatchdog, JointCommandRejected, parse_joint_targets
+from snake_gait.diagnostics import diagnostic_array
 from snake_gait.fields import param_name
 from snake_gait.joints import joint_names
 from snake_gait.node_support import FieldParameters, run_node
@@ -305,22 +306,16 @@ class DriverNode(LifecycleNode):
 
     def _diagnostics(self):
         s = self._link.status()
-        st = DiagnosticStatus()
-        # diagnostic_updater's shape: '<node name>: <task>', the device in hardware_id.
-        st.name = f'{self.get_name()}: servo link'
-        st.hardware_id = f'{self._protocol.name}@{self._link.config.port}'
         if not s.link_up:
-            st.level = DiagnosticStatus.ERROR
-            st.message = f'link down: {s.last_error}' if s.last_error else 'link down'
+            level = 'error'
+            message = f'link down: {s.last_error}' if s.last_error else 'link down'
         elif s.last_error or self._mode.startswith('timeout'):
-            st.level = DiagnosticStatus.WARN
-            st.message = 'link up; ' + (s.last_error or self._mode.replace('_', ' '))
+            level = 'warn'
+            message = 'link up; ' + (s.last_error or self._mode.replace('_', ' '))
         elif not self._active:
-            st.level = DiagnosticStatus.OK
-            st.message = 'link up; inactive (lifecycle): holding neutral'
+            level, message = 'ok', 'link up; inactive (lifecycle): holding neutral'
         else:
-            st.level = DiagnosticStatus.OK
-            st.message = 'link up'
+            level, message = 'ok', 'link up'
         age = self._watchdog.age_s(self._now_s())
         values = [
             ('link', 'up' if s.link_up else 'down'),
@@ -357,11 +352,9 @@ class DriverNode(LifecycleNode):
             values.append(('controller_errors', maestro_error_text(s.controller_errors)))
         if s.battery_mv is not None:
             values.append(('battery_mv', s.battery_mv))
-        st.values = [KeyValue(key=k, value=str(v)) for k, v in values]
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [st]
-        self._pub_diag.publish(arr)
+        self._pub_diag.publish(diagnostic_array(
+            self.get_clock().now().to_msg(), self.get_name(), 'servo link',
+            f'{self._protocol.name}@{self._link.config.port}', level, message, values))
 
     # ---------------------------------------------------------------- shutdown
 

@@ -32,7 +32,7 @@ import collections
 import dataclasses
 import math
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -41,6 +41,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from snake_gait.callback_guard import CallbackGuard
+from snake_gait.diagnostics import diagnostic_array
 from snake_gait.node_support import FieldParameters, run_node
 from snake_seek.behaviour import SeekBehaviour, SeekParams
 from snake_seek.detector import Detection
@@ -236,9 +237,6 @@ class SeekNode(Node):
         self._pub_state.publish(String(data=self._state))
 
     def _publish_diagnostics(self):
-        status = DiagnosticStatus(name=f'{self.get_name()}: seek', hardware_id='seek')
-        status.level = DiagnosticStatus.OK
-        status.message = self._core.state
         cmd = self._last_cmd
         age = None if self._last_point_s is None else self._now_s() - self._last_point_s
         values = {
@@ -251,11 +249,9 @@ class SeekNode(Node):
         }
         if cmd is not None and self._core.enabled:
             values.update(omega=f'{cmd.omega:.3f}', gamma=f'{cmd.gamma:.3f}')
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = [status]
-        self._pub_diag.publish(msg)
+        self._pub_diag.publish(diagnostic_array(
+            self.get_clock().now().to_msg(), self.get_name(), 'seek', 'seek', 'ok',
+            self._core.state, values))
 
 
 def main(args=None):

@@ -29,7 +29,7 @@ Topics, parameters and tuning: docs/seek.md.
 
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -37,6 +37,7 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
 from snake_gait.callback_guard import CallbackGuard
+from snake_gait.diagnostics import diagnostic_array
 from snake_gait.node_support import FieldParameters, run_node
 from snake_gait.resources import resolve
 from snake_seek.detector import camera_matrix, draw_detection, KINDS, load_detector
@@ -205,16 +206,14 @@ class TargetNode(Node):
 
     def _publish_diagnostics(self):
         p = self._period
-        status = DiagnosticStatus(name=f'{self.get_name()}: target detector',
-                                  hardware_id='head_camera')
         if p['frames'] == 0:
-            status.level, status.message = DiagnosticStatus.WARN, 'no images'
+            level, message = 'warn', 'no images'
         elif self._last_problem:
-            status.level, status.message = DiagnosticStatus.WARN, self._last_problem
+            level, message = 'warn', self._last_problem
         elif p['found'] == 0:
-            status.level, status.message = DiagnosticStatus.OK, 'no target in view'
+            level, message = 'ok', 'no target in view'
         else:
-            status.level, status.message = DiagnosticStatus.OK, 'target in view'
+            level, message = 'ok', 'target in view'
         searched = p['searched']
         values = {
             'kind': self.detector.kind,
@@ -225,11 +224,9 @@ class TargetNode(Node):
             'detect_ms_mean': f'{1e3 * p["detect_s"] / searched:.2f}' if searched else 'none',
             'detect_ms_max': f'{1e3 * p["detect_max_s"]:.2f}',
         }
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = [status]
-        self._pub_diag.publish(msg)
+        self._pub_diag.publish(diagnostic_array(
+            self.get_clock().now().to_msg(), self.get_name(), 'target detector', 'head_camera',
+            level, message, values))
         self._period = dict(_PERIOD)
 
 

@@ -31,7 +31,7 @@ it runs as fast as it can. Message stamps are simulation time when publish_clock
 
 import math
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -46,6 +46,7 @@ from snake_gait import quaternion
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_joint_targets
+from snake_gait.diagnostics import diagnostic_array
 from snake_gait.node_support import FieldParameters, run_node
 from snake_sim.evaluation.episode import SeriesRecorder
 from snake_sim.evaluation.report import write_json
@@ -542,16 +543,11 @@ class SimNode(Node):
         wall = (now - wall0).nanoseconds * 1e-9
         rtf = (self.sim.time_s - sim0) / wall if wall > 0 else 0.0
         self._last_diag = (now, self.sim.time_s)
-        status = DiagnosticStatus(name=f'{self.get_name()}: simulation',
-                                  hardware_id='pybullet')
-        status.level = DiagnosticStatus.OK
-        status.message = 'running'
+        level, message = 'ok', 'running'
         if self._holding:
-            status.level = DiagnosticStatus.WARN
-            status.message = 'no joint_commands: holding the pose'
+            level, message = 'warn', 'no joint_commands: holding the pose'
         elif self._real_time and self._behind_s > 0.0:
-            status.level = DiagnosticStatus.WARN
-            status.message = 'slower than real time'
+            level, message = 'warn', 'slower than real time'
         age = None if self._cmd_arrival is None else self._now_s() - self._cmd_arrival
         values = {
             'sim_time_s': f'{self.sim.time_s:.3f}', 'real_time_factor': f'{rtf:.2f}',
@@ -560,11 +556,8 @@ class SimNode(Node):
             'command_age_s': 'none' if age is None else f'{age:.3f}',
             'dropped_backlog_s': f'{self._behind_s:.3f}',
         }
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray()
-        msg.header.stamp = self._stamp()
-        msg.status = [status]
-        self._pub_diag.publish(msg)
+        self._pub_diag.publish(diagnostic_array(self._stamp(), self.get_name(), 'simulation',
+                                                'pybullet', level, message, values))
 
     def write_report(self):
         """Write report.json (snake-sim's metrics of the recorded ground truth); return it."""
