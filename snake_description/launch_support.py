@@ -180,7 +180,7 @@ def driver_actions(context):
         parameters=[driver_yaml, LaunchConfiguration('params_file').perform(context),
                     overrides],
         ros_arguments=['--log-level', LaunchConfiguration('log_level').perform(context)])
-    is_driver = launch.events.matches_action(node)
+    is_driver = launch.events.matches_action(node)  # type: ignore[attr-defined]
     configure = EmitEvent(event=ChangeState(
         lifecycle_node_matcher=is_driver, transition_id=Transition.TRANSITION_CONFIGURE))
     activate = RegisterEventHandler(OnStateTransition(

@@ -179,6 +179,7 @@ def _main(argv):
         targets = cal.neutral_pulses()
         what = 'all joints at neutral'
     elif args.command in ('move', 'sweep'):
+        assert joint is not None       # found above, or ap.error exited
         lo, hi = (math.degrees(a) for a in joint.angle_limits_rad())
         if args.command == 'move' and not lo <= args.degrees <= hi:
             _warn(f'{joint.name} {args.degrees:g} deg is outside its calibrated range '
@@ -214,7 +215,7 @@ def _main(argv):
         if not session.wait_reached():
             print('snake-servo: error: the move did not finish in time', file=sys.stderr)
             return 1
-        if args.command == 'sweep':
+        if args.command == 'sweep' and joint is not None:
             _sweep(session, joint, args)
             what = f'swept {joint.name} +-{args.amplitude_deg:g} deg, back at neutral'
         print(what)

@@ -33,8 +33,9 @@ from snake_gait.cli_support import run_main
 from snake_gait.generator import GaitGenerator, ideal_head_angle
 from snake_gait.params import GaitParams, OMEGA_MAX_RAD_S
 
-MODES = (('off', {}), ('fixed', {'correction_gain': 1.0, 'correction_phase': 8.28}),
-         ('kinematic', {}))
+MODES: tuple[tuple[str, dict[str, float]], ...] = (
+    ('off', {}), ('fixed', {'correction_gain': 1.0, 'correction_phase': 8.28}),
+    ('kinematic', {}))
 MAX_DURATION_S = 600.0   # 120,000 steps of 5 ms per mode: a plot, not a data set
 
 

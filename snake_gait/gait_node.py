@@ -235,7 +235,7 @@ class GaitNode(Node):
             pub.publish(traj)
 
 
-def imu_reading(msg):
+def imu_reading(msg: Imu) -> tuple[int, int, tuple[float, float, float, float] | None, float]:
     """
     Unpack a sensor_msgs/Imu for GaitLoop.imu: stamp sec, nanosec, orientation, yaw rate.
 

@@ -68,7 +68,7 @@ class Tick(typing.NamedTuple):
 
 
 def imu_sample(stamp_sec: int, stamp_nanosec: int,
-               orientation: tuple[float, float, float, float] | None, yaw_rate_rad_s: float,
+               orientation: typing.Sequence[float] | None, yaw_rate_rad_s: float,
                now_s: float, timeout_s: float, latency_s: float) -> ImuQueued | str:
     """
     Return (sample time s, yaw rad or None, yaw rate rad/s) of a head IMU reading, or the problem.
@@ -173,7 +173,7 @@ class GaitLoop:
                           now_s)
 
     def imu(self, stamp_sec: int, stamp_nanosec: int,
-            orientation: tuple[float, float, float, float] | None, yaw_rate_rad_s: float,
+            orientation: typing.Sequence[float] | None, yaw_rate_rad_s: float,
             now_s: float) -> list[LogLine]:
         """head/imu arrived at now_s: queue the sample for the next tick (see imu_sample)."""
         s = self.settings

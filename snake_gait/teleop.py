@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from dataclasses import fields
 from dataclasses import replace
 import math
+import typing
 
 from snake_gait.fields import accept_old_names
 from snake_gait.fields import aliases
@@ -134,7 +135,7 @@ class TeleopParams:
         if self.require_enable_button and self.enable_button == UNUSED:
             raise ValueError('enable_button = -1 is not allowed while require_enable_button '
                              'is true: it must be a button index in [0, 63]')
-        used = {}
+        used: dict[int, str] = {}
         for name in BUTTON_FIELDS:
             index = getattr(self, name)
             if name == 'enable_button' and not self.require_enable_button:
@@ -155,7 +156,8 @@ class TeleopParams:
         unknown = sorted(set(values) - known)
         if unknown:
             raise ValueError(f'unknown teleop parameter(s): {", ".join(unknown)}')
-        clean = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+        clean: dict[str, typing.Any] = {k: tuple(v) if isinstance(v, list) else v
+                                        for k, v in values.items()}
         return cls(**clean)
 
 
@@ -214,7 +216,7 @@ class Output:
     cycle. problems: report them (throttled by key).
     """
 
-    command: Command = None
+    command: typing.Optional[Command] = None
     cycle_gait: bool = False
     cycle_head_correction: bool = False
     problems: tuple = ()
@@ -364,6 +366,7 @@ class Teleop:
         # Joy messages also publish, so a tick repeats the command only when they are
         # slower than the publish rate; half a period of slack absorbs timer jitter.
         if now_s - self._last_publish_s >= 0.5 / self._params.publish_rate_hz:
+            assert self._last_command is not None      # active: a command was sent
             command = replace(self._last_command, alpha=self._alpha)
             self._last_command = command
             self._last_publish_s = now_s

@@ -147,7 +147,8 @@ class SeekBehaviour:
         self._reset(None)
 
     def _reset(self, t_s):
-        self._seen = collections.deque()     # (t, bearing, distance) within the window
+        # (t, bearing, distance) within the window
+        self._seen: collections.deque[tuple[float, float, float]] = collections.deque()
         self._last_seen_s = None
         self._last_bearing = None
         self._last_distance = math.nan
@@ -232,6 +233,7 @@ class SeekBehaviour:
         if recent:
             self._lost_since_s = t_s
             bearing = self._bearing() if self._seen else self._last_bearing
+            assert bearing is not None     # recent: a bearing was seen
             self._gamma = max(-p.max_gamma_rad, min(p.max_gamma_rad, p.turn_gain * bearing))
             if math.isfinite(distance) and p.slow_distance_m > p.stop_distance_m:
                 w = (distance - p.stop_distance_m) / (p.slow_distance_m - p.stop_distance_m)

@@ -252,11 +252,10 @@ class ColorDetector:
         s0, s1 = p.saturation_range
         v0, v1 = p.value_range
         if h0 <= h1:
-            self._ranges = [((h0, s0, v0), (h1, s1, v1))]
+            ranges = [((h0, s0, v0), (h1, s1, v1))]
         else:   # wraps through 0
-            self._ranges = [((h0, s0, v0), (HUE_MAX, s1, v1)), ((0, s0, v0), (h1, s1, v1))]
-        self._ranges = [(np.array(lo, np.uint8), np.array(hi, np.uint8))
-                        for lo, hi in self._ranges]
+            ranges = [((h0, s0, v0), (HUE_MAX, s1, v1)), ((0, s0, v0), (h1, s1, v1))]
+        self._ranges = [(np.array(lo, np.uint8), np.array(hi, np.uint8)) for lo, hi in ranges]
         self._open = (np.ones((p.open_px, p.open_px), np.uint8) if p.open_px > 1 else None)
         self._close = (np.ones((p.close_px, p.close_px), np.uint8) if p.close_px > 1
                        else None)
@@ -276,7 +275,7 @@ class ColorDetector:
         lo, hi = self._ranges[0]
         mask = cv2.inRange(hsv, lo, hi)
         for lo, hi in self._ranges[1:]:
-            mask |= cv2.inRange(hsv, lo, hi)
+            mask = cv2.bitwise_or(mask, cv2.inRange(hsv, lo, hi))
         if self._open is not None:
             mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._open)
         if self._close is not None:

@@ -88,7 +88,8 @@ class SeekNode(Node):
         self._last_cmd = None
         self._stop_due = False
         self._state = None
-        self._sent = collections.deque(maxlen=64)    # _own_key of our own gait/command
+        # _own_key of our own gait/command
+        self._sent: collections.deque[tuple] = collections.deque(maxlen=64)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 

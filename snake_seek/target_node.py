@@ -94,7 +94,7 @@ class TargetNode(Node):
         except RuntimeError as e:      # aruco on an OpenCV without it
             raise ValueError(f'kind = {kind!r}: {e}') from None
         self._k = None
-        self._info_size = None
+        self._info_size = (0, 0)     # CameraInfo's width and height; (0, 0): none yet
         self._waiting_since_ns = None    # steady clock: first image without camera_info
         self.frames = 0
         self.found = 0

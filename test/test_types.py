@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The three cores type-check with mypy (setup.cfg [mypy]: every def annotated)."""
+"""Every module type-checks with mypy (setup.cfg [mypy]); in the cores every def is annotated."""
 
 import configparser
 import importlib.util
@@ -43,14 +43,25 @@ def _config():
     return cfg
 
 
-def test_mypy_checks_every_core_module_strictly():
+def test_mypy_checks_every_module_and_the_cores_strictly():
+    from lint_paths import PACKAGES
     cfg = _config()
     files = {f.strip() for f in cfg['mypy']['files'].replace('\n', ' ').split(',') if f.strip()}
-    wanted = {f'{pkg}/{m}.py' for pkg, mods in CORES.items() for m in mods}
-    assert wanted <= files, sorted(wanted - files)
-    assert all((ROOT / f).is_file() for f in files), 'setup.cfg [mypy] names a missing file'
-    for option in ('disallow_untyped_defs', 'disallow_incomplete_defs', 'check_untyped_defs'):
-        assert cfg['mypy'].getboolean(option), f'{option} is off'
+    assert set(PACKAGES) <= files, sorted(set(PACKAGES) - files)     # every package, whole
+    assert cfg['mypy'].getboolean('check_untyped_defs')
+    wanted = {f'{pkg}/{m}'.replace('/', '.') for pkg, mods in CORES.items() for m in mods}
+    strict = [s for s in cfg.sections() if s.startswith('mypy-')
+              and cfg[s].getboolean('disallow_untyped_defs', False)]
+    assert len(strict) == 1, strict
+    modules = set(strict[0][len('mypy-'):].split(','))
+    assert wanted <= modules, sorted(wanted - modules)
+    for option in ('disallow_untyped_defs', 'disallow_incomplete_defs'):
+        assert cfg[strict[0]].getboolean(option), f'{option} is off for the cores'
+    # Only the two nodes being rewritten on another branch (issue 17) are skipped.
+    skipped = {m for s in cfg.sections() if s.startswith('mypy-')
+               and cfg[s].getboolean('ignore_errors', False)
+               for m in s[len('mypy-'):].split(',')}
+    assert skipped <= {'snake_sim.sim_node', 'snake_driver.driver_node'}, skipped
 
 
 @needs_mypy

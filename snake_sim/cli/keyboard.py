@@ -32,6 +32,7 @@ gamma_step (left turns left, REP-103), + or ] / - or [ alpha +- alpha_step, spac
 from dataclasses import dataclass
 import math
 import sys
+import typing
 
 from snake_gait.teleop import Command
 from snake_gait.teleop import GAITS
@@ -142,7 +143,7 @@ class KeyOutput:
     actions: the actions taken, in key-code order (for the print-out and tests).
     """
 
-    command: Command = None
+    command: typing.Optional[Command] = None
     cycle_gait: int = 0
     cycle_head_correction: int = 0
     actions: tuple = ()
@@ -275,6 +276,7 @@ class KeyboardControl:
 
     def apply(self, events, generator):
         """Apply one poll of key events to generator; returns the KeyOutput."""
+        assert self.core is not None, 'apply() before the first poll'
         out = self.core.on_keys(events)
         changed = out.command is not None
         if out.command is not None:

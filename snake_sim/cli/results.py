@@ -39,6 +39,7 @@ import os
 import queue
 import sys
 import time
+import typing
 
 import numpy as np
 
@@ -82,7 +83,7 @@ class Case:
 
     section: str
     row: str
-    run: object     # snake_sim.evaluation.pipeline.PipelineRun
+    run: typing.Any     # snake_sim.evaluation.pipeline.PipelineRun
 
 
 def robot_run(n_segments, mode):
@@ -144,7 +145,7 @@ def run_cases(cases, out_dir, jobs, domain_id, log):
     in its place and a line in the log.
     """
     from snake_sim.evaluation.pipeline import run_nodes
-    domains = queue.Queue()
+    domains: queue.Queue = queue.Queue()
     for k in range(jobs):
         domains.put(domain_id + k)
     t0 = time.monotonic()
@@ -159,7 +160,7 @@ def run_cases(cases, out_dir, jobs, domain_id, log):
         finally:
             domains.put(dom)
 
-    results = [None] * len(cases)
+    results: list = [None] * len(cases)
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(one, i, c): i for i, c in enumerate(cases)}
         done = 0
@@ -255,7 +256,7 @@ def _main(argv):
     make_dirs(plots)
     table = load_table('')
     t0 = time.perf_counter()
-    data = {'table': {k: table.meta.get(k) for k in ('date', 'git_revision', 'total_runs')}}
+    data: dict = {'table': {k: table.meta.get(k) for k in ('date', 'git_revision', 'total_runs')}}
 
     if not args.no_nodes:
         cases, real_time = node_cases(args.quick)
@@ -285,7 +286,7 @@ def in_process_section(args, table, plots, t0):
     from snake_sim.evaluation.metrics import lowpass
 
     omegas = (1.25 * math.pi,) if args.quick else (1.25 * math.pi, 0.5 * math.pi)
-    data = {'in_process': []}
+    data: dict = {'in_process': []}
     for omega in omegas:
         results = {}
         for label, extra in MODES:
@@ -434,7 +435,7 @@ def markdown_nodes(data):
              'Realistic profile, a = pi/3 winding, Kn = 1 (alpha = 2 a sin(pi / n)), omega '
              '1.25 pi; tuned and feedback use the packaged table for that robot '
              '(config/head_correction_tables/, made by `snake-tune --table --n-segments N`).')):
-        rows_by = {}
+        rows_by: dict = {}
         for r in _node_rows(data, section):
             rows_by.setdefault(r['row'], {})[r['mode']] = r
         if not rows_by:

@@ -47,6 +47,7 @@ import numpy as np
 from snake_gait import serpenoid
 from snake_gait.adaptive import CorrectionTable, TABLE_NAME
 from snake_gait.cli_support import finite, in_degrees, make_dirs, number, run_main
+from snake_gait.correction_tables import read_table
 from snake_gait.params import GaitParams
 from snake_sim.tuning import tune
 import yaml
@@ -244,7 +245,7 @@ def run_grid(args, terms, data=None, argv=None):
     tasks = []
     for i, alpha in enumerate(alphas):
         for j, omega in enumerate(omegas):
-            fixed = {}
+            fixed: dict = {}
             # The table's keys g and h are the fields correction_gain and correction_phase.
             for key, name in (('g', 'correction_gain'), ('h', 'correction_phase'),
                               ('third_k',) * 2, ('third_h',) * 2, ('turn_k',) * 2,
@@ -448,11 +449,10 @@ def _main(argv):
         return 0
     if args.backend != 'pybullet':
         ap.error('--table, --third and --turning tune on the pybullet backend')
-    data = None
+    data: dict = {}
     if not args.table:
         try:
-            with open(out) as f:
-                data = yaml.safe_load(f)
+            data = read_table(out)
             CorrectionTable.load(out)
         except (OSError, ValueError) as e:
             ap.error(f'{out}: {e}')

@@ -33,6 +33,7 @@ orientation from sim_params), every sample delivered since its previous tick wit
 import dataclasses
 import math
 import time
+import typing
 
 import numpy as np
 
@@ -80,8 +81,8 @@ class EpisodeResult:
     joint_names: tuple
     series: dict
     metrics: dict
-    frames: list = None
-    frame_times: np.ndarray = None
+    frames: list | None = None
+    frame_times: np.ndarray | None = None
     wall_time_s: float = 0.0
     steps: int = 0
 
@@ -141,7 +142,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
             on_start(sim)
         gen = GaitGenerator(gait_params) if generator is None else generator
         recorder = SeriesRecorder(len(sim.joint_names), sp.n_segments, n_steps)
-        frames, frame_times = ([], []) if camera else (None, None)
+        frames: typing.Any = [] if camera else None
+        frame_times: typing.Any = [] if camera else None
         frame_dt = 1.0 / sp.camera_rate_hz
         next_frame = 0.0
         phase_prev = 0.0

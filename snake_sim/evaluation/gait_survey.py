@@ -94,7 +94,7 @@ class GaitMeasurement(typing.NamedTuple):
 
 def gait_params_for(gait, **overrides):
     """Return the GaitParams a gait is measured with (GAIT_SETTINGS, quick ramps)."""
-    values = dict(GAIT_SETTINGS.get(gait, {'omega': math.pi, 'alpha': 0.5}))
+    values: dict = dict(GAIT_SETTINGS.get(gait, {'omega': math.pi, 'alpha': 0.5}))
     values.update(RAMP)
     values.update(overrides)
     return GaitParams(gait=gait, **values)

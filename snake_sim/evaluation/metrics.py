@@ -164,9 +164,9 @@ def compute_metrics(series, omega_target, alpha_target, body_length_m, physics_r
     sl = slice(i0, i1 + 1)
     duration = float(t[i1] - t[i0])
     yaw_rate = lowpass(series['head_yaw_rate'], physics_rate_hz)
-    out = {'window': {'start_s': float(t[i0]), 'end_s': float(t[i1]), 'cycles': int(n_cyc),
-                      'settle_cycles': float(settle_cycles),
-                      'yaw_rate_lowpass_hz': YAW_RATE_LOWPASS_HZ}}
+    out: dict = {'window': {'start_s': float(t[i0]), 'end_s': float(t[i1]),
+                            'cycles': int(n_cyc), 'settle_cycles': float(settle_cycles),
+                            'yaw_rate_lowpass_hz': YAW_RATE_LOWPASS_HZ}}
     out['head_yaw_rate_deg_s'] = peak_rms(np.degrees(yaw_rate[sl])) if i1 > i0 else \
         peak_rms([])
     # The low-pass hides chatter above 10 Hz: the raw figures sit beside the filtered ones.
@@ -215,7 +215,7 @@ def compute_metrics(series, omega_target, alpha_target, body_length_m, physics_r
         ft = np.asarray(frame_times, dtype=float)
         inside = np.flatnonzero((ft >= t[i0]) & (ft <= t[i1]))
         if inside.size >= 2:
-            responses = []
+            responses: list = []
             shifts = image_shifts([frames[i] for i in inside], responses)
             confident = np.asarray(responses) >= MIN_PHASE_RESPONSE
             out['camera_shift_px_per_frame'] = peak_rms(shifts[confident])

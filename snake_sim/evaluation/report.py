@@ -52,7 +52,7 @@ def _clean(x):
 
 def report_dict(result, run_info=None, files=None):
     """Return the report of an EpisodeResult as a JSON-ready dict."""
-    out = {'schema': SCHEMA}
+    out: dict = {'schema': SCHEMA}
     out.update(result.metrics)
     out['params'] = {'gait': dataclasses.asdict(result.gait_params),
                      'sim': result.sim_params.to_dict(),
@@ -134,7 +134,8 @@ def write_video(frames_list, labels, fps, path):
         return None
     h, w = frames_list[0][0].shape[:2]
     H, W = h * VIDEO_SCALE, w * VIDEO_SCALE
-    writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*'mp4v'), float(fps),
+    fourcc = cv2.VideoWriter_fourcc(*'mp4v')   # type: ignore[attr-defined]
+    writer = cv2.VideoWriter(path, fourcc, float(fps),
                              (W * len(frames_list), H))
     if not writer.isOpened():
         return None

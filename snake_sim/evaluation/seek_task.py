@@ -45,6 +45,7 @@ import math
 import os
 import sys
 import time
+import typing
 
 import numpy as np
 
@@ -73,7 +74,7 @@ class SeekTask:
     detector_config: the detector's YAML ('' = config/seek/red_can.yaml).
     """
 
-    layout: object                # a snake_sim.physics.seek_scene.SeekLayout
+    layout: typing.Any            # a snake_sim.physics.seek_scene.SeekLayout
     mode: str = 'tuned'
     profile: str = 'realistic'
     duration_s: float = DEFAULT_DURATION_S
@@ -224,7 +225,8 @@ def _report(task, loop, sim_s, wall_s, sp):
     least = float(ticks[:, 5].min()) if len(ticks) else None
     # Reached: stopped at the set distance (within the tolerance), never touching the can.
     reached = (loop.arrived_s is not None
-               and abs(loop.arrived_gap_m - stop) <= REACH_TOLERANCE_M and least > 0.0)
+               and abs(loop.arrived_gap_m - stop) <= REACH_TOLERANCE_M
+               and least is not None and least > 0.0)
     com = ticks[:, 1:3]
     path_m = float(np.sum(np.linalg.norm(np.diff(com, axis=0), axis=1))) if len(com) > 1 \
         else 0.0

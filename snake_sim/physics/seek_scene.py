@@ -29,6 +29,7 @@ obstacles), some behind and beside the can so the camera sees them next to it.
 
 import dataclasses
 import math
+import typing
 
 import numpy as np
 import pybullet
@@ -82,7 +83,7 @@ class SeekLayout:
     start_x_m: float = 0.0
     start_y_m: float = 0.0
     start_heading_rad: float = 0.0
-    seed: int = None
+    seed: typing.Optional[int] = None
 
     def __post_init__(self):
         in_range('can_distance_m', self.can_distance_m, 0.2, 50.0, unit='m')
@@ -143,7 +144,7 @@ def random_distractors(rng, can_ahead_left, n=5):
     """
     can = np.asarray(can_ahead_left, dtype=float)
     origin = np.zeros(2)
-    out = []
+    out: list[typing.Any] = []
     tries = 0
     while len(out) < n and tries < 1000:
         tries += 1

@@ -52,7 +52,7 @@ def _open_writer(path):
     try:
         return Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
     except TypeError:  # rosbags < 0.11 takes no version argument
-        return Writer(path, storage_plugin=StoragePlugin.MCAP)
+        return Writer(path, storage_plugin=StoragePlugin.MCAP)  # type: ignore[call-arg]
 
 
 class _Msgs:
@@ -172,7 +172,7 @@ def write_bag(result, path, namespace='snake'):
     try:
         conns = {k: writer.add_connection(full[k], typ, typestore=store)
                  for k, typ in topics.items()}
-        events = []   # (time ns, order, key, message)
+        events: list = []   # (time ns, order, key, message)
 
         def put(key, t_s, msg):
             events.append((int(round(t_s * 1e9)), len(events), key, msg))

@@ -42,6 +42,7 @@ import math
 import os
 import pathlib
 import re
+import typing
 
 import numpy as np
 
@@ -228,7 +229,7 @@ def read_bag(path, topic=None, kind=None):
     times, messages, undecodable = [], [], 0
     try:
         with AnyReader([p], default_typestore=store) as reader:
-            topics = {}
+            topics: dict = {}
             for conn in reader.connections:
                 topics.setdefault(conn.topic, conn.msgtype)
             chosen, chosen_kind, others = choose_topic(topics, topic, kind)
@@ -321,9 +322,9 @@ class ReplayStats:
         self.total = total
         self.used = 0
         self.after_end = 0
-        self.skipped = collections.Counter()
-        self.warnings = collections.Counter()
-        self.watchdog_stops_s = []
+        self.skipped: collections.Counter = collections.Counter()
+        self.warnings: collections.Counter = collections.Counter()
+        self.watchdog_stops_s: list = []
         self.mode_changes = []
         self._warn = warn
 
@@ -420,6 +421,9 @@ class _GaitDriver:
     def _deliver(self, now_s):
         while self._feed.next_time() <= now_s + _EPS_S:
             self._on_message(*self._feed.pop())
+
+    def _on_message(self, t, msg):
+        raise NotImplementedError      # each driver reads its own kind of message
 
     def _switch(self, field, cycle, now_s):
         current = getattr(self.gen.params, field)
@@ -639,10 +643,10 @@ class ReplayMetrics:
 class ReplayResult:
     """A replay: its episode (snake_sim.evaluation.episode.EpisodeResult), input and outcome."""
 
-    episode: object
+    episode: typing.Any      # an EpisodeResult (snake_sim.evaluation.episode)
     recording: Recording
     stats: ReplayStats
-    metrics_over: dict
+    metrics_over: dict | None
     start_offset_s: float
     settings: dict
 
@@ -696,6 +700,7 @@ def run_replay(recording, gait_params, sim_params, *, teleop_params=None,
                          f'simulation {sim_params.n_segments}')
     stats = ReplayStats(len(recording.messages), warn)
     settings = {'command_timeout_s': command_timeout_s, 'tail_s': tail_s}
+    driver: _GaitDriver | JointCommandDriver
     if recording.kind == 'joy':
         teleop_params = teleop_params if teleop_params is not None else TeleopParams()
         driver = JoyDriver(recording, gait_params, teleop_params, stats, start_offset_s,

@@ -85,7 +85,7 @@ def tune_gh(evaluate, beta, seed=None, max_runs=60, step=(0.08, 0.35), xatol=2e-
     """
     if seed is None:
         seed = (1.0, serpenoid.kinematic_h(beta))
-    cache = {}
+    cache: dict = {}
     history = []
 
     normalise = normalise or serpenoid.normalise_gh
@@ -403,7 +403,7 @@ def tune_cell(task):
     cpu0 = time.process_time()
     s = task.settings
     gait = dataclasses.replace(task.gait_params, head_correction='fixed')
-    out = {'index': list(task.index), 'runs': 0}
+    out: dict = {'index': list(task.index), 'runs': 0}
     if 'gh' in task.terms:
         evaluate = pybullet_evaluator(dataclasses.replace(gait, gamma=0.0), task.sim_params,
                                       cycles=s.cycles, pipeline=s.pipeline)
@@ -505,7 +505,7 @@ def provenance(argv=None):
     import platform
     import subprocess
     import sys
-    versions = {'python': platform.python_version()}
+    versions: dict = {'python': platform.python_version()}
     for pkg in ('numpy', 'scipy', 'pybullet', 'snake_robot'):
         try:
             versions[pkg] = importlib.metadata.version(pkg)
@@ -543,8 +543,8 @@ def sim_from_record(record, n_segments):
     """Return the SimParams a table records (fields this version does not know are ignored)."""
     from snake_sim.physics.params import SimParams
     known = {f.name for f in dataclasses.fields(SimParams)}
-    kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in dict(record).items()
-          if k in known}
+    kw: dict = {k: (tuple(v) if isinstance(v, list) else v) for k, v in dict(record).items()
+                if k in known}
     kw['n_segments'] = n_segments
     return SimParams(**kw)
 
