@@ -27,17 +27,16 @@ servo_max_speed_rad_s. See docs/driver.md for a calibration walk-through.
 import dataclasses
 import math
 import typing
-import warnings
 
+from snake_gait.renamed import renamed_message
 from snake_gait.resources import config_path
 from snake_gait.validation import in_range, one_of
 
 JOINT_KEYS = ('channel', 'neutral_us', 'direction', 'us_per_rad', 'pulse_at_plus_90_us',
               'pulse_at_minus_90_us', 'min_us', 'max_us', 'servo_max_speed_rad_s')
 TOP_KEYS = ('description', 'defaults', 'joints')
-# Old key -> new key, accepted for one release with a FutureWarning (the unit rule's one name
-# for the servo's speed, as gait_node's and sim_node's servo_max_speed_rad_s).
-OLD_KEYS = {'max_speed_rad_s': 'servo_max_speed_rad_s'}
+# Old keys of a joint (snake_gait.renamed has the new names): refused, naming the new one.
+OLD_KEYS = ('max_speed_rad_s',)
 SEED_CALIBRATION = 'seed_robot.yaml'
 
 
@@ -226,17 +225,12 @@ def _check_keys(where: str, mapping: object, allowed: typing.Collection[str]) ->
 
 
 def _renamed(source: str, where: str, mapping: typing.Any) -> typing.Any:
-    """Return mapping with old keys renamed, warning (FutureWarning) once per key and place."""
-    if not isinstance(mapping, dict) or not any(k in OLD_KEYS for k in mapping):
-        return mapping
-    out: dict[str, typing.Any] = {}
-    for k, v in mapping.items():
-        if k in OLD_KEYS:
-            warnings.warn(f'{source}: {where}.{k} is deprecated and will be removed in the '
-                          f'next release: use {OLD_KEYS[k]}', FutureWarning, stacklevel=4)
-            k = OLD_KEYS[k]
-        out.setdefault(k, v)
-    return out
+    """Return mapping; an old key (snake_gait.renamed) raises CalibrationError naming the new."""
+    if isinstance(mapping, dict):
+        for k in mapping:
+            if k in OLD_KEYS:
+                raise CalibrationError(renamed_message(k, f'{source}: {where}.'))
+    return mapping
 
 
 def parse_calibration(data: typing.Any, joint_names: typing.Sequence[str],

@@ -74,7 +74,6 @@ class DriverNode(LifecycleNode):
             self._fields.declare(DriverSettings)
         except (ValueError, ParameterException) as e:
             raise ConfigError(str(e)) from None
-        self.add_pre_set_parameters_callback(self._fields.pre_set)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if self._p('autostart'):
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:

@@ -24,7 +24,7 @@ import dataclasses
 
 from snake_driver.calibration import SEED_CALIBRATION
 from snake_driver.protocols import PROTOCOLS
-from snake_gait.fields import Alias, field, validate
+from snake_gait.fields import field, validate
 from snake_gait.joints import DEFAULT_N_SEGMENTS
 
 # The packaged calibration used when calibration_file is empty, per protocol: the seed
@@ -34,9 +34,6 @@ DEFAULT_CALIBRATIONS = {'ssc32': SEED_CALIBRATION, 'maestro': SEED_CALIBRATION,
                         'lsc': 'seed_robot_lsc16.yaml', 'lx16a': 'seed_robot_lx16a.yaml'}
 ON_TIMEOUT = ('hold', 'neutral')
 ON_SHUTDOWN = ('neutral', 'release')
-# diagnostics_period (s) was replaced by diagnostics_rate_hz: the value is inverted.
-_PERIOD_TO_RATE = Alias('diagnostics_period', lambda s: 1.0 / s, lambda hz: 1.0 / hz,
-                        'diagnostics_period, s, is 1 / diagnostics_rate_hz')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,7 +57,7 @@ class DriverSettings:
                                  1000.0, read_only=True)
     command_timeout_s: float = field(0.5, 'no joint_commands for this long means the '
                                      'commander is gone (then on_timeout applies)', 's', 0.0,
-                                     3600.0, note='0.0 disables', aliases=('command_timeout',))
+                                     3600.0, note='0.0 disables')
     on_timeout: str = field('hold', 'on a command timeout: hold (keep the last targets) or '
                             'neutral (ease to neutral at ease_speed_rad_s)', choices=ON_TIMEOUT)
     on_shutdown: str = field('neutral', 'on shutdown (Ctrl-C): neutral (ease to neutral) or '
@@ -69,21 +66,21 @@ class DriverSettings:
     ease_speed_rad_s: float = field(1.0, 'joint speed when easing to neutral (timeout, '
                                     'shutdown)', 'rad/s', 0.01, 20.0)
     shutdown_timeout_s: float = field(3.0, 'longest wait for the ease to neutral at shutdown',
-                                      's', 0.0, 60.0, aliases=('shutdown_timeout',))
+                                      's', 0.0, 60.0)
     readback: bool = field(True, 'read servo positions back where the protocol can, and '
                            'publish them as joint_states (else joint_states are what was '
                            'sent)', read_only=True)
     query_rate_hz: float = field(10.0, 'heartbeat / read-back queries per second', 'Hz', 0.0,
                                  200.0, note='0.0 = none', read_only=True)
     reply_timeout_s: float = field(0.1, 'longest wait for a reply from the controller', 's',
-                                   0.001, 5.0, read_only=True, aliases=('reply_timeout',))
+                                   0.001, 5.0, read_only=True)
     reconnect_min_backoff_s: float = field(
         0.5, 'first wait before reopening a missing port (doubles up to '
         'reconnect.max_backoff_s)', 's', 0.01, 60.0, read_only=True,
-        ros_name='reconnect.min_backoff_s', aliases=('reconnect.min_backoff',))
+        ros_name='reconnect.min_backoff_s')
     reconnect_max_backoff_s: float = field(
         5.0, 'longest wait between attempts to reopen the port', 's', 0.01, 600.0,
-        read_only=True, ros_name='reconnect.max_backoff_s', aliases=('reconnect.max_backoff',))
+        read_only=True, ros_name='reconnect.max_backoff_s')
     maestro_device_number: int = field(
         -1, 'Pololu Maestro: -1 = compact protocol; 0..127 = Pololu protocol with this device '
         'number (daisy-chained boards)', '', -1, 127, read_only=True,
@@ -94,7 +91,7 @@ class DriverSettings:
     joint_states_rate_hz: float = field(50.0, 'joint_states publish rate', 'Hz', 1.0, 1000.0,
                                         read_only=True)
     diagnostics_rate_hz: float = field(1.0, 'diagnostics publish rate', 'Hz', 1.0 / 60.0, 20.0,
-                                       read_only=True, aliases=(_PERIOD_TO_RATE,))
+                                       read_only=True)
     autostart: bool = field(True, 'configure and activate at start (false: wait for the '
                             'lifecycle transitions, e.g. `ros2 lifecycle set`, as '
                             'robot.launch.py does)', read_only=True)

@@ -26,6 +26,7 @@ import math
 import os
 import sys
 
+from snake_gait.renamed import renamed_message
 from snake_gait.validation import OutOfRange, range_text
 
 
@@ -94,55 +95,25 @@ def positive(kind=float, high=math.inf, unit=''):
 
 finite = number()
 
-# Old flag -> new flag, per command, kept for one release (the unit rule: a quantity's flag
-# ends in its unit; README "Development"). The old flag is hidden and warns once; the value
-# is read in the same unit as before.
-_SIM_FLAGS = {
-    '--alpha': '--alpha-deg', '--winding': '--winding-deg', '--gamma': '--gamma-deg',
-    '--g': '--correction-gain', '--h': '--correction-phase',
-    '--omega-accel': '--omega-accel-rad-s2', '--alpha-rate': '--alpha-rate-rad-s',
-    '--duration': '--duration-s', '--start-heading': '--start-heading-deg',
-    '--physics-rate': '--physics-rate-hz', '--command-rate': '--command-rate-hz',
-    '--servo-speed': '--servo-max-speed-rad-s', '--servo-torque': '--servo-max-torque-n-m',
-    '--camera-size': '--camera-size-px', '--camera-fov': '--camera-hfov-deg',
-    '--camera-rate': '--camera-rate-hz',
-}
-RENAMED_FLAGS = {
-    'snake-sim': _SIM_FLAGS,
-    'snake-replay': {**_SIM_FLAGS, '--command-timeout': '--command-timeout-s',
-                     '--extrapolation': '--extrapolation-s',
-                     '--start-offset': '--start-offset-s', '--tail': '--tail-s'},
-    'snake-gait-demo': {'--duration': '--duration-s'},
-}
 
-
-def renamed_flags(argv, renames, prog):
+def parse_args(parser, argv):
     """
-    Return argv with old flags (`--alpha 41`, `--alpha=41`) replaced by their new names.
+    Return parser.parse_args of argv (sys.argv[1:] if None); an old flag is an error.
 
-    Each old flag used is named in one warning on stderr (`prog: warning: --alpha is
-    deprecated ...: use --alpha-deg`). Arguments after `--` are left alone.
+    An old flag (snake_gait.renamed; `--alpha`, `--alpha=41`) that the parser does not have
+    exits with argparse's one-line error naming the new one. Arguments after `--` are not
+    looked at.
     """
-    out, warned = [], set()
-    for i, arg in enumerate(argv):
-        if arg == '--':
-            out.extend(argv[i:])
-            break
-        flag, eq, value = arg.partition('=')
-        if flag in renames:
-            if flag not in warned:
-                warned.add(flag)
-                sys.stderr.write(f'{prog}: warning: {flag} is deprecated and will be removed '
-                                 f'in the next release: use {renames[flag]} (same unit)\n')
-            arg = renames[flag] + eq + value
-        out.append(arg)
-    return out
-
-
-def parse_args(parser, argv, renames):
-    """Return parser.parse_args of argv (sys.argv[1:] if None) with old flags renamed."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    return parser.parse_args(renamed_flags(argv, renames, parser.prog))
+    for arg in argv:
+        if arg == '--':
+            break
+        flag = arg.partition('=')[0]
+        if flag.startswith('--') and flag not in parser._option_string_actions:
+            problem = renamed_message(flag)
+            if problem:
+                parser.error(problem)
+    return parser.parse_args(argv)
 
 
 def in_degrees(error, options):

@@ -28,7 +28,7 @@ import sys
 
 import numpy as np
 
-from snake_gait.cli_support import make_dirs, number, parse_args, positive, RENAMED_FLAGS
+from snake_gait.cli_support import make_dirs, number, parse_args, positive
 from snake_gait.cli_support import run_main
 from snake_gait.generator import GaitGenerator, ideal_head_angle
 from snake_gait.params import GaitParams, OMEGA_MAX_RAD_S
@@ -70,7 +70,7 @@ def _main(argv):
                         default=8.0,
                         help=f's (at most {MAX_DURATION_S:g})')
     parser.add_argument('--out', default='results', help='output folder')
-    args = parse_args(parser, argv, RENAMED_FLAGS['snake-gait-demo'])
+    args = parse_args(parser, argv)
     try:
         GaitParams.from_winding(a=math.radians(args.winding_deg), omega=args.omega)
     except ValueError as e:

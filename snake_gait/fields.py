@@ -16,7 +16,7 @@
 Parameters declared once: dataclass field metadata, and what is derived from it.
 
 Each field of a parameter dataclass states its default, description, unit, range, whether
-it is read-only, its choices and its old (deprecated) names in one line::
+it is read-only and its choices in one line::
 
     kn: float = field(1.0, 'body waves along the snake', 'waves', 0.0,
                       dep('n_segments / 2', 32.0), low_open=True)
@@ -24,7 +24,7 @@ it is read-only, its choices and its old (deprecated) names in one line::
 From that metadata come the validation (validate(), called by __post_init__; the errors
 name the field, the value and the allowed range), the ROS ParameterDescriptors
 (snake_gait.node_support.declare_fields), the README and docs tables
-(tools/param_tables.py) and the deprecated names (accepted, mapped, warned about once).
+(tools/param_tables.py). Old names are no field's business: snake_gait.renamed.
 
 A range end is a number or a dep(): a bound that depends on other fields (kn <= n_segments
 / 2, alpha <= joint_limit_rad). A dep carries the widest value it can take, which is the
@@ -38,11 +38,9 @@ import functools
 import math
 import re
 import typing
-import warnings
 
 from snake_gait.validation import finite, one_of, OutOfRange, range_text
 
-_T = typing.TypeVar('_T')
 _IDENT = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
 
 
@@ -89,29 +87,6 @@ def _eval_over(code: typing.Any, obj: typing.Any) -> float:
 
 
 @dataclasses.dataclass(frozen=True)
-class Alias:
-    """
-    An old name of a field, accepted for a release with a deprecation warning.
-
-    to_new(old value) -> new value; to_old(new value) -> old value (identity by default:
-    a plain rename). note: what changed, for the warning ('a period, s: 1 / rate').
-    """
-
-    old: str
-    to_new: typing.Optional[typing.Callable[[typing.Any], typing.Any]] = None
-    to_old: typing.Optional[typing.Callable[[typing.Any], typing.Any]] = None
-    note: str = ''
-
-    def new_value(self, value: typing.Any) -> typing.Any:
-        """Return the value for the new name of a value given under the old one."""
-        return value if self.to_new is None else self.to_new(value)
-
-    def old_value(self, value: typing.Any) -> typing.Any:
-        """Return the value under the old name of a value of the new one."""
-        return value if self.to_old is None else self.to_old(value)
-
-
-@dataclasses.dataclass(frozen=True)
 class Spec:
     """The metadata of one field (see field())."""
 
@@ -123,7 +98,6 @@ class Spec:
     high_open: bool = False
     read_only: bool = False
     choices: typing.Optional[tuple[typing.Any, ...]] = None
-    aliases: tuple[Alias, ...] = ()
     ros_name: typing.Optional[str] = None
     note: str = ''
     check: bool = True
@@ -169,7 +143,6 @@ def _num(x: typing.Optional[float], missing: float) -> str:
 def field(default: typing.Any, description: str, unit: str = '', low: typing.Any = None,
           high: typing.Any = None, *, low_open: bool = False, high_open: bool = False,
           read_only: bool = False, choices: typing.Optional[typing.Iterable[typing.Any]] = None,
-          aliases: typing.Iterable[typing.Union[str, Alias]] = (),
           ros_name: typing.Optional[str] = None, note: str = '', check: bool = True
           ) -> typing.Any:
     """
@@ -180,17 +153,14 @@ def field(default: typing.Any, description: str, unit: str = '', low: typing.Any
     's', 'Hz', ... ('' for a count, a ratio or a name). low, high: the range ends, numbers
     or dep()/ref() bounds on other fields; low_open / high_open exclude the end. read_only:
     a change needs a restart. choices: the allowed values of a string (or of each entry of
-    a list). aliases: old names, as strings (a plain rename) or Alias objects (a change of
-    unit). ros_name: the ROS parameter name when it is not the field name (a dotted group,
+    a list). ros_name: the ROS parameter name when it is not the field name (a dotted group,
     'reconnect.min_backoff_s'). note: appended to the description (and to a range error),
     e.g. '0.0 = derive from kn'. check: False when __post_init__ checks the field itself.
     """
     if isinstance(default, list):
         default = tuple(default)
     spec = Spec(description, unit, low, high, low_open, high_open, read_only,
-                None if choices is None else tuple(choices),
-                tuple(Alias(a) if isinstance(a, str) else a for a in aliases), ros_name, note,
-                check)
+                None if choices is None else tuple(choices), ros_name, note, check)
     return dataclasses.field(default=default, metadata={'spec': spec})
 
 
@@ -312,56 +282,3 @@ def _end(obj: typing.Any, end: typing.Any, missing: float) -> float:
     if isinstance(end, Dep):
         return float(end.fn(obj))
     return end
-
-
-def aliases(cls: typing.Any) -> dict[str, tuple[str, Alias]]:
-    """Return {old name: (new field name, Alias)} over the fields of cls."""
-    out: dict[str, tuple[str, Alias]] = {}
-    for f, s in specs(cls):
-        for a in s.aliases:
-            out[a.old] = (f.name, a)
-    return out
-
-
-def deprecated_message(old: str, new: str, alias: Alias, where: str = '') -> str:
-    """Return the one-line deprecation warning for old -> new."""
-    how = f' ({alias.note})' if alias.note else ''
-    return (f'{where}{old} is deprecated and will be removed in the next release: use '
-            f'{new}{how}')
-
-
-def accept_old_names(cls: type[_T]) -> type[_T]:
-    """
-    Class decorator: the constructor accepts the fields' old names, with a warning.
-
-    An old keyword is mapped to its field (converted where its unit changed) with a
-    DeprecationWarning naming both; given with the new name as well, the old one wins
-    (dataclasses.replace passes every field). Reading an old name as an attribute works
-    too, with the same warning.
-    """
-    table = aliases(cls)
-    init = cls.__init__
-
-    @functools.wraps(init)
-    def __init__(self: typing.Any, *args: typing.Any, **kwargs: typing.Any) -> None:
-        for old in [k for k in kwargs if k in table]:
-            new, alias = table[old]
-            warnings.warn(deprecated_message(old, new, alias, f'{cls.__name__}: '),
-                          DeprecationWarning, stacklevel=2)
-            kwargs[new] = alias.new_value(kwargs.pop(old))
-        init(self, *args, **kwargs)
-
-    cls.__init__ = __init__  # type: ignore[method-assign]
-    for old, (new, alias) in table.items():
-        if not hasattr(cls, old):
-            setattr(cls, old, property(functools.partial(_old_attribute, cls.__name__, old,
-                                                         new, alias),
-                                       doc=f'Deprecated: {new}.'))
-    return cls
-
-
-def _old_attribute(cls_name: str, old: str, new: str, alias: Alias, obj: typing.Any
-                   ) -> typing.Any:
-    warnings.warn(deprecated_message(old, new, alias, f'{cls_name}: '), DeprecationWarning,
-                  stacklevel=3)
-    return alias.old_value(getattr(obj, new))

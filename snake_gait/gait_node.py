@@ -35,7 +35,6 @@ from sensor_msgs.msg import Imu, JointState
 
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.correction_modes import check_correction
-from snake_gait.fields import aliases
 from snake_gait.loop import GaitLoop, LogLine
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.node_support import FieldParameters, run_node
@@ -47,8 +46,6 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 STATE_NAMES = ('omega', 'alpha', 'gamma', 'phase', 'correction', 'correction_g',
                'correction_h', 'caterpillar_weight')
 _GAIT_FIELDS = {f.name for f in dataclasses.fields(GaitParams)}
-# Every name a gait parameter answers to, the old (deprecated) ones too.
-_GAIT_NAMES = _GAIT_FIELDS | set(aliases(GaitParams))
 
 
 def _head_correction_false_is_off(params):
@@ -74,8 +71,7 @@ class GaitNode(Node):
         self._settings = self._settings_from({})
         # The rules (inputs, watchdog, IMU queue, dt, throttling) are snake_gait.loop's.
         self._loop = GaitLoop(self._params, self._settings)
-        self.add_pre_set_parameters_callback(
-            lambda params: _head_correction_false_is_off(self._fields.pre_set(params)))
+        self.add_pre_set_parameters_callback(_head_correction_false_is_off)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
@@ -131,7 +127,7 @@ class GaitNode(Node):
 
     def _apply_parameters(self, params):
         names = {p.name for p in params}
-        if names & _GAIT_NAMES:
+        if names & _GAIT_FIELDS:
             self._params = self._gait_params_from({})
             self._loop.set_params(self._params)
         old = self._settings

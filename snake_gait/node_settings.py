@@ -31,7 +31,7 @@ class GaitNodeSettings:
     rate_hz: float = field(50.0, 'joint_commands publish rate', 'Hz', 1.0, 1000.0)
     command_timeout_s: float = field(
         0.5, 'stop (omega ramps to 0) when neither gait/command nor cmd_vel arrived for this '
-        'long', 's', 0.0, 3600.0, note='0.0 disables', aliases=('command_timeout',))
+        'long', 's', 0.0, 3600.0, note='0.0 disables')
     spacing_m: float = field(0.11, 'joint spacing (segment pitch): with n_segments it sizes '
                              'the derived cmd_vel gains', 'm', 0.01, 10.0, read_only=True)
     cmd_vel_omega_gain: float = field(
@@ -53,7 +53,7 @@ class GaitNodeSettings:
         'parameter)', note='default: every joint, in gait order', check=False)
     imu_timeout_s: float = field(
         0.2, 'head/imu: a header stamp older than this (or in the future) is not trusted for '
-        "the sample's age", 's', 0.0, 10.0, note='0.0 = 1 s', aliases=('imu_timeout',))
+        "the sample's age", 's', 0.0, 10.0, note='0.0 = 1 s')
     imu_latency_s: float = field(0.01, 'head/imu: assumed age on arrival of a sample whose '
                                  'header stamp is not usable', 's', 0.0, 1.0)
 

@@ -28,9 +28,9 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
-from snake_gait.fields import deprecated_message, describe, param_name, specs
+from snake_gait.fields import describe, param_name, specs
+from snake_gait.renamed import RENAMED, renamed_message
 import yaml
 
 RCLError = _rclpy.RCLError
@@ -64,21 +64,15 @@ def field_descriptor(name, spec, value, dynamic_typing=False):
 
 class FieldParameters:
     """
-    A node's parameters declared from parameter dataclasses, and their old names.
+    A node's parameters declared from parameter dataclasses.
 
-    declare(cls) declares every field of cls that carries metadata, with its descriptor.
-    An old (deprecated) name given in a params file or with -p is mapped to the new one
-    (converted where the unit changed) with one warning naming both, and the old name is
-    declared as well (its value mirrors the new one), so that `ros2 param set` of the old
-    name still works: pre_set() maps it, warning once. A node that has its own pre-set
-    hook calls pre_set() from it (rclpy concatenates the lists of several hooks).
+    declare(cls) declares every field of cls that carries metadata, with its descriptor. An
+    old name (snake_gait.renamed) given in a params file or with -p is refused: declare
+    raises ValueError naming the new one (run_node prints it as the one fatal line).
     """
 
     def __init__(self, node):
         self._node = node
-        self._aliases = {}     # old parameter name -> (new parameter name, Alias)
-        self._olds = {}        # new parameter name -> [Alias]
-        self._warned = set()
 
     def declare(self, cls, values=None, only=None, skip=(), dynamic_typing=()):
         """Declare the fields of cls (values: {field name: default} overriding cls's)."""
@@ -89,62 +83,18 @@ class FieldParameters:
             if f.name in skip or (only is not None and f.name not in only):
                 continue
             name = param_name(f)
+            for old in overrides:
+                if RENAMED.get(old, '').split(' ')[0] == name:
+                    raise ValueError(renamed_message(old, 'parameter '))
             value = values.get(f.name, f.default)
             value = list(value) if isinstance(value, tuple) else value
-            for a in s.aliases:
-                self._aliases[a.old] = (name, a)
-                self._olds.setdefault(name, []).append(a)
-                given = overrides.get(a.old)
-                if given is not None:
-                    self._warn(a.old, name, a)
-                    if name not in overrides:
-                        overrides[name] = Parameter(name, value=_convert(a.new_value,
-                                                                         given.value))
             node.declare_parameter(name, value, field_descriptor(
                 name, s, value, dynamic_typing=f.name in dynamic_typing))
-            for a in s.aliases:
-                current = node.get_parameter(name).value
-                node.declare_parameter(a.old, _convert(a.old_value, current),
-                                       ParameterDescriptor(
-                                           name=a.old, read_only=s.read_only,
-                                           dynamic_typing=f.name in dynamic_typing,
-                                           description=f'deprecated: use {name}'
-                                           + (f' ({a.note})' if a.note else '')),
-                                       ignore_override=True)
 
     def values(self, cls):
         """Return {field name: current parameter value} for the fields of cls."""
         return {f.name: self._node.get_parameter(param_name(f)).value for f, _ in specs(cls)
                 if self._node.has_parameter(param_name(f))}
-
-    def pre_set(self, params):
-        """Map old names in a set request to the new ones (and mirror new ones to old)."""
-        names = {p.name for p in params}
-        out = []
-        for p in params:
-            out.append(p)
-            if p.name in self._aliases:
-                new, a = self._aliases[p.name]
-                self._warn(p.name, new, a)
-                if new not in names:
-                    out.append(Parameter(new, value=_convert(a.new_value, p.value)))
-            for a in self._olds.get(p.name, ()):
-                if a.old not in names:
-                    out.append(Parameter(a.old, value=_convert(a.old_value, p.value)))
-        return out
-
-    def _warn(self, old, new, alias):
-        if old in self._warned:
-            return
-        self._warned.add(old)
-        self._node.get_logger().warning(deprecated_message(old, new, alias, 'parameter '))
-
-
-def _convert(fn, value):
-    try:
-        return fn(value)
-    except (TypeError, ValueError, ZeroDivisionError):
-        return value     # the new name's check refuses it, naming the new name
 
 
 def _params_files(args):

@@ -26,7 +26,7 @@ import math
 import typing
 
 from snake_gait import serpenoid
-from snake_gait.fields import accept_old_names, dep, field, ref, validate
+from snake_gait.fields import dep, field, ref, validate
 from snake_gait.registry import correction_modes, gait_names, OMEGA_MAX_RAD_S
 from snake_gait.validation import one_of
 
@@ -36,7 +36,6 @@ GAITS = gait_names()
 FEEDBACK_HARMONICS_MAX = 12
 
 
-@accept_old_names
 @dataclasses.dataclass(frozen=True)
 class GaitParams:
     """
@@ -102,10 +101,9 @@ class GaitParams:
                                  'feedback; a bare `head_correction:=off` (YAML false) means '
                                  'off', check=False)
     correction_gain: float = field(1.0, 'fixed correction: amplitude coupling factor g (times '
-                                   'the winding angle)', '', 0.0, 5.0, aliases=('g',))
+                                   'the winding angle)', '', 0.0, 5.0)
     correction_phase: float = field(8.28, 'fixed correction: phase coupling factor h, in units '
-                                    'of beta (periodic in 2 pi / beta)', '', 0.0, 64.0,
-                                    aliases=('h',))
+                                    'of beta (periodic in 2 pi / beta)', '', 0.0, 64.0)
     turn_k: float = field(0.0, 'fixed correction: turning term amplitude, rad per rad of gamma',
                           '', 0.0, 5.0)
     turn_h: float = field(0.0, 'fixed correction: turning term phase, in units of beta '
@@ -117,8 +115,7 @@ class GaitParams:
     joint_limit_rad: float = field(math.pi / 2.0, 'every joint target stays within +- this',
                                    'rad', 0.0, math.pi, low_open=True)
     servo_max_speed_rad_s: float = field(6.0, 'servo speed: no target moves faster', 'rad/s',
-                                         0.0, 100.0, low_open=True,
-                                         aliases=('max_joint_speed_rad_s',))
+                                         0.0, 100.0, low_open=True)
     omega_accel_rad_s2: float = field(2.0, 'how fast omega follows its target', 'rad/s^2', 0.0,
                                       1000.0, low_open=True)
     alpha_rate_rad_s: float = field(0.5, 'how fast alpha follows its target', 'rad/s', 0.0,

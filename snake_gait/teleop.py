@@ -32,12 +32,11 @@ from dataclasses import replace
 import math
 import typing
 
-from snake_gait.fields import accept_old_names
-from snake_gait.fields import aliases
 from snake_gait.fields import field
 from snake_gait.fields import ref
 from snake_gait.fields import validate
 from snake_gait.gaits import gait_names
+from snake_gait.renamed import renamed_message
 
 # The values gait_node accepts for its `gait` and `head_correction` parameters (the gaits:
 # every gait registered in snake_gait.gaits).
@@ -57,7 +56,6 @@ BUTTON_FIELDS = ('enable_button', 'enable_turbo_button', 'alpha_up_button',
 AXIS_FIELDS = ('axis_omega', 'axis_gamma', 'axis_alpha')
 
 
-@accept_old_names
 @dataclass(frozen=True)
 class TeleopParams:
     """
@@ -83,23 +81,21 @@ class TeleopParams:
     axis_omega: int = field(1, 'index in Joy.axes of the stick for omega (stick up = '
                             'positive)', '', UNUSED, 63)
     scale_omega_rad_s: float = field(2.5, 'omega at full stick (negative inverts the stick)',
-                                     'rad/s', aliases=('scale_omega',))
+                                     'rad/s')
     scale_omega_turbo_rad_s: float = field(3.927, 'omega at full stick with the turbo button '
-                                           'held', 'rad/s', aliases=('scale_omega_turbo',))
+                                           'held', 'rad/s')
     axis_gamma: int = field(3, 'index in Joy.axes of the stick for gamma (stick left = '
                             'positive = turn left)', '', UNUSED, 63, note='-1 = none')
     scale_gamma_rad: float = field(0.3, 'gamma at full stick (negative inverts the stick)',
-                                   'rad', aliases=('scale_gamma',))
+                                   'rad')
     alpha_initial_rad: float = field(0.5236, 'alpha sent at start-up', 'rad',
                                      ref('alpha_min_rad', 0.0), ref('alpha_max_rad', math.pi),
-                                     read_only=True, aliases=('alpha_initial',))
+                                     read_only=True)
     alpha_step_rad: float = field(0.0873, 'alpha change per press of an alpha button or push '
-                                  'of axis_alpha', 'rad', 0.0, math.pi, low_open=True,
-                                  aliases=('alpha_step',))
-    alpha_min_rad: float = field(0.0, 'lowest alpha the buttons reach', 'rad', 0.0, math.pi,
-                                 aliases=('alpha_min',))
+                                  'of axis_alpha', 'rad', 0.0, math.pi, low_open=True)
+    alpha_min_rad: float = field(0.0, 'lowest alpha the buttons reach', 'rad', 0.0, math.pi)
     alpha_max_rad: float = field(1.0472, 'highest alpha the buttons reach', 'rad',
-                                 ref('alpha_min_rad', 0.0), math.pi, aliases=('alpha_max',))
+                                 ref('alpha_min_rad', 0.0), math.pi)
     alpha_up_button: int = field(UNUSED, 'index in Joy.buttons of the button that steps alpha '
                                  'up', '', UNUSED, 63, note='-1 = none')
     alpha_down_button: int = field(UNUSED, 'index in Joy.buttons of the button that steps '
@@ -152,10 +148,11 @@ class TeleopParams:
 
         Lists become tuples, so the result stays hashable and immutable.
         """
-        known = {f.name for f in fields(cls)} | set(aliases(cls))
+        known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
-            raise ValueError(f'unknown teleop parameter(s): {", ".join(unknown)}')
+            raise ValueError('unknown teleop parameter(s): ' + ', '.join(
+                renamed_message(k) or k for k in unknown))
         clean: dict[str, typing.Any] = {k: tuple(v) if isinstance(v, list) else v
                                         for k, v in values.items()}
         return cls(**clean)

@@ -76,7 +76,6 @@ class TeleopNode(Node):
                                                       10)
         self._timer = self.create_timer(1.0 / params.publish_rate_hz,
                                         guard.wrap(self._on_tick, 'tick'))
-        self.add_pre_set_parameters_callback(self._fields.pre_set)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(

@@ -103,7 +103,6 @@ class SimNode(Node):
         if self._lockstep and not self._publish_clock:
             raise ValueError('lockstep = true needs publish_clock = true (the simulation '
                              'owns time)')
-        self.add_pre_set_parameters_callback(self._fields.pre_set)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 

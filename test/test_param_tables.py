@@ -150,10 +150,9 @@ def test_a_node_declares_exactly_its_metadata(node, ros, tmp_path):
     n = ros.add(_make(node, ros, tmp_path))
     fields = param_tables.node_fields(node)
     new = {name for name, _, _ in fields}
-    old = {a.old for _, _, s in fields for a in s.aliases}
     declared = set(n._parameters) - RCLPY_OWN
-    assert declared - new - old == set(), 'declared outside the metadata'
-    assert (new | old) - declared == set(), 'in the metadata but not declared'
+    assert declared - new == set(), 'declared outside the metadata'
+    assert new - declared == set(), 'in the metadata but not declared'
     for name, f, s in fields:
         d = n.describe_parameters([name])[0]
         assert d.read_only == s.read_only, name
@@ -172,8 +171,6 @@ def test_a_node_declares_exactly_its_metadata(node, ros, tmp_path):
         else:
             r = d.floating_point_range[0]
             assert (r.from_value, r.to_value) == pytest.approx((low, high)), name
-        for a in s.aliases:
-            assert f'deprecated: use {name}' in n.describe_parameters([a.old])[0].description
 
 
 def test_gait_node_descriptor_carries_the_widest_range_and_validation_the_dependent_one(ros):

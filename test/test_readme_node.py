@@ -20,10 +20,7 @@ import re
 import pytest
 from rclpy.parameter import Parameter
 
-from snake_gait.fields import aliases
 from snake_gait.gait_node import GaitNode
-from snake_gait.node_settings import GaitNodeSettings
-from snake_gait.params import GaitParams
 
 README = pathlib.Path(__file__).resolve().parents[1] / 'README.md'
 
@@ -42,13 +39,11 @@ def table_after(heading):
 
 def test_gait_node_parameter_table_matches_the_node(ros):
     node = ros.add(GaitNode(context=ros.context))
-    # The old (deprecated) names are declared too; README lists them in their own table.
-    old = set(aliases(GaitParams)) | set(aliases(GaitNodeSettings))
     declared = {n for n in node._parameters if n not in ('use_sim_time',
                                                          'start_type_description_service')}
     rows = table_after('### gait_node parameters')
     documented = {r[0].strip('`') for r in rows}
-    assert documented == declared - old
+    assert documented == declared
     for name, _type, default, *_ in rows:
         default = default.strip('`')
         value = node.get_parameter(name.strip('`')).value

@@ -35,10 +35,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from snake_driver.node_settings import DriverSettings  # noqa: E402
-from snake_gait.cli_support import RENAMED_FLAGS  # noqa: E402
 from snake_gait.fields import param_name, specs  # noqa: E402
 from snake_gait.node_settings import GaitNodeSettings, TeleopNodeSettings  # noqa: E402
 from snake_gait.params import GaitParams  # noqa: E402
+from snake_gait.renamed import RENAMED  # noqa: E402
 from snake_gait.teleop import TeleopParams  # noqa: E402
 from snake_seek.behaviour import SeekParams  # noqa: E402
 from snake_seek.node_settings import SeekNodeSettings, TargetNodeSettings  # noqa: E402
@@ -56,7 +56,7 @@ NODES = {
 }
 # file -> the tables in it.
 FILES = {
-    'README.md': ('gait_node', 'deprecated', 'cli'),
+    'README.md': ('gait_node', 'renamed'),
     'docs/teleop.md': ('teleop_node',),
     'docs/simulation.md': ('sim_node',),
     'docs/driver.md': ('driver_node',),
@@ -108,34 +108,17 @@ def node_table(node):
     return '\n'.join(rows)
 
 
-def deprecated_table():
-    """Return the Markdown table of the old parameter names, every node."""
-    rows = ['| node | old name | new name | change |', '|---|---|---|---|']
-    for node in NODES:
-        for name, _, s in node_fields(node):
-            for a in s.aliases:
-                rows.append(f'| {node} | `{a.old}` | `{name}` | {a.note or "renamed"} |')
-    return '\n'.join(rows)
-
-
-def cli_table():
-    """Return the Markdown table of the old CLI flags (snake_gait.cli_support)."""
-    rows = ['| command | old flag | new flag |', '|---|---|---|']
-    sim = RENAMED_FLAGS['snake-sim']
-    for prog, renames in RENAMED_FLAGS.items():
-        if prog != 'snake-sim' and all(renames.get(k) == v for k, v in sim.items()):
-            rows.append(f'| {prog} | the snake-sim flags above | |')
-            renames = {k: v for k, v in renames.items() if k not in sim}
-        for old, new in renames.items():
-            rows.append(f'| {prog} | `{old}` | `{new}` |')
+def renamed_table():
+    """Return the Markdown table of the old names (snake_gait.renamed), refused with the new."""
+    rows = ['| old name | new name |', '|---|---|']
+    for old, new in RENAMED.items():
+        rows.append(f'| `{old}` | `{new}` |')
     return '\n'.join(rows)
 
 
 def table(name):
-    """Return the generated table name ('deprecated', 'cli' or a node)."""
-    if name == 'deprecated':
-        return deprecated_table()
-    return cli_table() if name == 'cli' else node_table(name)
+    """Return the generated table name ('renamed' or a node)."""
+    return renamed_table() if name == 'renamed' else node_table(name)
 
 
 def render(text, name, path):

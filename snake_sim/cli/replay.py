@@ -29,7 +29,7 @@ import os
 import sys
 import time
 
-from snake_gait.cli_support import parse_args, RENAMED_FLAGS, run_main
+from snake_gait.cli_support import parse_args, run_main
 from snake_sim.cli import sim as cli
 
 EPILOG = """\
@@ -115,7 +115,7 @@ def _main(argv):
     from snake_sim.replay.runner import BagError, infer_n_segments, load_teleop_params
     from snake_sim.replay.runner import read_bag, run_replay
     parser = build_parser()
-    args = parse_args(parser, argv, RENAMED_FLAGS['snake-replay'])
+    args = parse_args(parser, argv)
     try:
         recording = read_bag(args.bag, args.topic, args.kind)
     except BagError as e:

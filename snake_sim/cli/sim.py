@@ -29,7 +29,7 @@ import sys
 import time
 
 from snake_gait.cli_support import finite, in_degrees, make_dirs, parse_args, positive
-from snake_gait.cli_support import RENAMED_FLAGS, run_main
+from snake_gait.cli_support import run_main
 
 EPILOG = """\
 outputs (in --out; with --compare one folder per run plus compare/):
@@ -281,7 +281,7 @@ def main(argv=None):
 
 def _main(argv):
     parser = build_parser()
-    args = parse_args(parser, argv, RENAMED_FLAGS['snake-sim'])
+    args = parse_args(parser, argv)
     if args.task == 'seek':
         from snake_sim.evaluation.seek_task import run_from_args
         make_dirs(args.out)

@@ -204,8 +204,7 @@ class SimNodeSettings:
                                 'time); message stamps are then simulation time')
     camera_enabled: bool = field(True, 'render and publish the head camera')
     command_timeout_s: float = field(0.5, 'no joint_commands for this long (node clock): hold '
-                                     'the pose', 's', 0.0, 3600.0, note='0.0 disables',
-                                     aliases=('command_timeout',))
+                                     'the pose', 's', 0.0, 3600.0, note='0.0 disables')
     command_extrapolation_s: float = field(
         0.05, 'between commands, targets follow the command velocity for up to this long (a '
         'servo move time)', 's', 0.0, 1.0, note='0.0 = hold each command')
