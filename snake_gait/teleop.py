@@ -35,13 +35,13 @@ import typing
 from snake_gait.fields import field
 from snake_gait.fields import ref
 from snake_gait.fields import validate
-from snake_gait.gaits import gait_names
+from snake_gait.registry import correction_modes, gait_names
 from snake_gait.renamed import renamed_message
 
-# The values gait_node accepts for its `gait` and `head_correction` parameters (the gaits:
-# every gait registered in snake_gait.gaits).
+# The values gait_node accepts for its `gait` and `head_correction` parameters (the names in
+# snake_gait.registry).
 GAITS = gait_names()
-HEAD_CORRECTION_MODES = ('off', 'fixed', 'kinematic', 'tuned', 'feedback')
+HEAD_CORRECTION_MODES = correction_modes()
 
 # An index of -1 means "not mapped" for every button and axis parameter.
 UNUSED = -1

@@ -27,7 +27,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CORES = {
     'snake_gait': ('params', 'generator', 'serpenoid', 'corrections', 'correction_modes',
                    'adaptive', 'joints', 'validation', 'quaternion', 'commands',
-                   'correction_tables', 'resources', 'loop', 'registry'),
+                   'correction_tables', 'resources', 'loop', 'registry', 'renamed'),
     'snake_sim/physics': ('sim', 'sensors', 'ground', 'scene', 'params'),
     'snake_driver': ('protocols', 'link', 'calibration', 'commands'),
 }
