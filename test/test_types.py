@@ -24,13 +24,17 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 # The cores: the gait, the simulation's physics and the driver (no rclpy in any of them).
-CORES = {
-    'snake_gait': ('params', 'generator', 'serpenoid', 'corrections', 'correction_modes',
-                   'adaptive', 'joints', 'validation', 'quaternion', 'commands',
-                   'correction_tables', 'resources', 'loop', 'registry', 'renamed'),
-    'snake_sim/physics': ('sim', 'sensors', 'ground', 'scene', 'params'),
-    'snake_driver': ('protocols', 'link', 'calibration', 'commands'),
-}
+CORES = (
+    'snake_gait.params', 'snake_gait.generator', 'snake_gait.serpenoid',
+    'snake_gait.corrections', 'snake_gait.correction_modes', 'snake_gait.adaptive',
+    'snake_gait.joints', 'snake_gait.validation', 'snake_gait.quaternion',
+    'snake_gait.commands', 'snake_gait.correction_tables', 'snake_gait.resources',
+    'snake_gait.loop', 'snake_gait.registry', 'snake_gait.renamed', 'snake_gait.fields',
+    'snake_sim.physics.sim', 'snake_sim.physics.sensors', 'snake_sim.physics.ground',
+    'snake_sim.physics.scene', 'snake_sim.physics.params',
+    'snake_driver.protocols', 'snake_driver.link', 'snake_driver.calibration',
+    'snake_driver.commands',
+)
 
 needs_mypy = pytest.mark.skipif(importlib.util.find_spec('mypy') is None,
                                 reason='mypy is not installed (requirements/test.txt has it; '
@@ -49,7 +53,7 @@ def test_mypy_checks_every_module_and_the_cores_strictly():
     files = {f.strip() for f in cfg['mypy']['files'].replace('\n', ' ').split(',') if f.strip()}
     assert set(PACKAGES) <= files, sorted(set(PACKAGES) - files)     # every package, whole
     assert cfg['mypy'].getboolean('check_untyped_defs')
-    wanted = {f'{pkg}/{m}'.replace('/', '.') for pkg, mods in CORES.items() for m in mods}
+    wanted = set(CORES)
     strict = [s for s in cfg.sections() if s.startswith('mypy-')
               and cfg[s].getboolean('disallow_untyped_defs', False)]
     assert len(strict) == 1, strict
