@@ -36,9 +36,10 @@ import time
 from snake_driver.calibration import check_fits_protocol, default_calibration_path
 from snake_driver.calibration import load_calibration
 from snake_driver.link import LinkConfig, ServoLink
-from snake_driver.protocols import make_protocol, PROTOCOLS
-from snake_gait.cli_support import ArgumentParser, finite, number, positive, run_main
-from snake_gait.joints import DEFAULT_N_SEGMENTS, joint_names
+from snake_driver.node_settings import DriverSettings
+from snake_driver.protocols import make_protocol
+from snake_gait.cli_support import ArgumentParser, finite, from_field, number, positive, run_main
+from snake_gait.joints import joint_names
 
 
 def _link_options(ap, defaults=True):
@@ -46,21 +47,25 @@ def _link_options(ap, defaults=True):
     Add the link options to ap; with defaults=False they are left unset unless given.
 
     The subcommands take them too (`snake-servo centre --port X`): there no default may
-    override what was given before the subcommand.
+    override what was given before the subcommand. port, baud, protocol and n_segments are
+    driver_node's settings: their defaults, ranges and choices.
     """
     def d(value):
         return value if defaults else argparse.SUPPRESS
-    ap.add_argument('--port', default=d('/dev/ttyUSB0'),
-                    help='serial device (default /dev/ttyUSB0)')
-    ap.add_argument('--baud', type=number(300, 10_000_000, 'bit/s', kind=int),
-                    default=d(115200), help='bit/s (default 115200)')
-    ap.add_argument('--protocol', default=d('ssc32'), choices=PROTOCOLS,
-                    help='controller protocol (default ssc32)')
+
+    def setting(name):
+        kw = from_field(DriverSettings, name)
+        kw['default'] = d(kw.get('default'))
+        return kw
+    drv = DriverSettings()
+    ap.add_argument('--port', **setting('port'), help=f'serial device (default {drv.port})')
+    ap.add_argument('--baud', **setting('baud'), help=f'bit/s (default {drv.baud})')
+    ap.add_argument('--protocol', **setting('protocol'),
+                    help=f'controller protocol (default {drv.protocol})')
     ap.add_argument('--calibration', default=d(''),
                     help='calibration YAML (default: the packaged seed_robot.yaml)')
-    ap.add_argument('--n-segments', type=number(2, 64, kind=int),
-                    default=d(DEFAULT_N_SEGMENTS),
-                    help=f'snake segments (default {DEFAULT_N_SEGMENTS})')
+    ap.add_argument('--n-segments', **setting('n_segments'),
+                    help=f'snake segments (default {drv.n_segments})')
     ap.add_argument('--speed-deg-s', type=positive(float, 3600.0, 'deg/s'), default=d(60.0),
                     help='joint speed for moves, deg/s (default 60)')
     ap.add_argument('--timeout-s', type=positive(float, 3600.0, 's'), default=d(5.0),
@@ -195,6 +200,7 @@ def _main(argv):
         targets = cal.neutral_pulses()
         what = 'all joints at neutral'
     elif args.command in ('move', 'sweep'):
+        assert joint is not None       # found above, or ap.error exited
         lo, hi = (math.degrees(a) for a in joint.angle_limits_rad())
         if args.command == 'move' and not lo <= args.degrees <= hi:
             _warn(f'{joint.name} {args.degrees:g} deg is outside its calibrated range '
@@ -230,7 +236,7 @@ def _main(argv):
         if not session.wait_reached():
             print('snake-servo: error: the move did not finish in time', file=sys.stderr)
             return 1
-        if args.command == 'sweep':
+        if args.command == 'sweep' and joint is not None:
             _sweep(session, joint, args)
             what = f'swept {joint.name} +-{args.amplitude_deg:g} deg, back at neutral'
         print(what)

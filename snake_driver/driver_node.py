@@ -34,7 +34,7 @@ the lifecycle and calibration.
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -48,6 +48,7 @@ from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import maestro_error_text, make_protocol
 from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import CommandWatchdog, JointCommandRejected, parse_joint_targets
+from snake_gait.diagnostics import diagnostic_array
 from snake_gait.joints import joint_names
 from snake_gait.node_support import FieldParameters, guard_lifecycle_transitions
 from snake_gait.node_support import ParameterFlow, run_node
@@ -323,22 +324,16 @@ class DriverNode(LifecycleNode):
 
     def _diagnostics(self):
         s = self._link.status()
-        st = DiagnosticStatus()
-        # diagnostic_updater's shape: '<node name>: <task>', the device in hardware_id.
-        st.name = f'{self.get_name()}: servo link'
-        st.hardware_id = f'{self._protocol.name}@{self._link.config.port}'
         if not s.link_up:
-            st.level = DiagnosticStatus.ERROR
-            st.message = f'link down: {s.last_error}' if s.last_error else 'link down'
+            level = 'error'
+            message = f'link down: {s.last_error}' if s.last_error else 'link down'
         elif s.last_error or self._mode.startswith('timeout'):
-            st.level = DiagnosticStatus.WARN
-            st.message = 'link up; ' + (s.last_error or self._mode.replace('_', ' '))
+            level = 'warn'
+            message = 'link up; ' + (s.last_error or self._mode.replace('_', ' '))
         elif not self._active:
-            st.level = DiagnosticStatus.OK
-            st.message = 'link up; inactive (lifecycle): holding neutral'
+            level, message = 'ok', 'link up; inactive (lifecycle): holding neutral'
         else:
-            st.level = DiagnosticStatus.OK
-            st.message = 'link up'
+            level, message = 'ok', 'link up'
         age = self._watchdog.age_s(self._now_s())
         values = [
             ('link', 'up' if s.link_up else 'down'),
@@ -375,11 +370,9 @@ class DriverNode(LifecycleNode):
             values.append(('controller_errors', maestro_error_text(s.controller_errors)))
         if s.battery_mv is not None:
             values.append(('battery_mv', s.battery_mv))
-        st.values = [KeyValue(key=k, value=str(v)) for k, v in values]
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [st]
-        self._pub_diag.publish(arr)
+        self._pub_diag.publish(diagnostic_array(
+            self.get_clock().now().to_msg(), self.get_name(), 'servo link',
+            f'{self._protocol.name}@{self._link.config.port}', level, message, values))
 
     # ---------------------------------------------------------------- shutdown
 
@@ -396,7 +389,7 @@ class DriverNode(LifecycleNode):
             link.submit(self._cal.neutral_pulses(), self._ease_speeds())
             if not link.shutdown(release=release, timeout_s=self._p('shutdown_timeout_s')):
                 self.get_logger().warning('shutdown: the servos did not reach neutral in '
-                                          f'{self._p("shutdown_timeout"):g} s')
+                                          f'{self._p("shutdown_timeout_s"):g} s')
             if release and not self._protocol.has_release:
                 self.get_logger().warning(f'on_shutdown = release: {self._protocol.name} '
                                           'cannot stop the pulses; left at neutral')

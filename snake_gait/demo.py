@@ -28,16 +28,16 @@ import sys
 import numpy as np
 
 from snake_gait.cli_support import ArgumentParser, make_dirs, number, parse_args, positive
-from snake_gait.cli_support import RENAMED_FLAGS
 from snake_gait.cli_support import run_main
 from snake_gait.generator import GaitGenerator, ideal_head_angle
 from snake_gait.params import GaitParams, OMEGA_MAX_RAD_S
 
-MODES = (('off', {}), ('fixed', {'correction_gain': 1.0, 'correction_phase': 8.28}),
-         ('kinematic', {}))
+MODES: tuple[tuple[str, dict[str, float]], ...] = (
+    ('off', {}), ('fixed', {'correction_gain': 1.0, 'correction_phase': 8.28}),
+    ('kinematic', {}))
 
 
-def mode_label(mode, extra):
+def mode_label(mode: str, extra: dict[str, float]) -> str:
     """Return a legend entry for a correction mode: 'fixed (g = 1, h = 8.28)'."""
     if not extra:
         return 'off (no correction)' if mode == 'off' else mode
@@ -78,7 +78,7 @@ def _main(argv):
                         default=8.0,
                         help=f's (at most {MAX_DURATION_S:g})')
     parser.add_argument('--out', default='results', help='output folder')
-    args = parse_args(parser, argv, RENAMED_FLAGS['snake-gait-demo'])
+    args = parse_args(parser, argv)
     try:
         GaitParams.from_winding(a=math.radians(args.winding_deg), omega=args.omega)
     except ValueError as e:

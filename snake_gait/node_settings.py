@@ -32,7 +32,7 @@ class GaitNodeSettings:
     command_timeout_s: float = field(
         0.5, 'stop (omega ramps to 0) when neither gait/command nor cmd_vel arrived for this '
         'long', 's', 0.0, 3600.0, note='0.0 disables, else at least 0.01 s',
-        min_on=0.01, aliases=('command_timeout',))
+        min_on=0.01)
     spacing_m: float = field(0.11, 'joint spacing (segment pitch): with n_segments it sizes '
                              'the derived cmd_vel gains', 'm', 0.01, 10.0, read_only=True)
     cmd_vel_omega_gain: float = field(
@@ -54,7 +54,7 @@ class GaitNodeSettings:
         'parameter)', note='default: every joint, in gait order', check=False)
     imu_timeout_s: float = field(
         0.2, 'head/imu: a header stamp older than this (or in the future) is not trusted for '
-        "the sample's age", 's', 0.0, 10.0, note='0.0 = 1 s', aliases=('imu_timeout',))
+        "the sample's age", 's', 0.0, 10.0, note='0.0 = 1 s')
     imu_latency_s: float = field(0.01, 'head/imu: assumed age on arrival of a sample whose '
                                  'header stamp is not usable', 's', 0.0, 1.0)
 

@@ -30,19 +30,18 @@ from dataclasses import dataclass
 from dataclasses import fields
 from dataclasses import replace
 import math
+import typing
 
-from snake_gait.fields import accept_old_names
-from snake_gait.fields import aliases
 from snake_gait.fields import field
 from snake_gait.fields import ref
 from snake_gait.fields import validate
-from snake_gait.gaits import gait_names
-from snake_gait.params import OMEGA_MAX_RAD_S
+from snake_gait.registry import correction_modes, gait_names, OMEGA_MAX_RAD_S
+from snake_gait.renamed import renamed_message
 
-# The values gait_node accepts for its `gait` and `head_correction` parameters (the gaits:
-# every gait registered in snake_gait.gaits).
+# The values gait_node accepts for its `gait` and `head_correction` parameters (the names in
+# snake_gait.registry).
 GAITS = gait_names()
-HEAD_CORRECTION_MODES = ('off', 'fixed', 'kinematic', 'tuned', 'feedback')
+HEAD_CORRECTION_MODES = correction_modes()
 
 # An index of -1 means "not mapped" for every button and axis parameter.
 UNUSED = -1
@@ -60,7 +59,6 @@ BUTTON_FIELDS = ('enable_button', 'enable_turbo_button', 'alpha_up_button',
 AXIS_FIELDS = ('axis_omega', 'axis_gamma', 'axis_alpha')
 
 
-@accept_old_names
 @dataclass(frozen=True)
 class TeleopParams:
     """
@@ -86,25 +84,21 @@ class TeleopParams:
     axis_omega: int = field(1, 'index in Joy.axes of the stick for omega (stick up = '
                             'positive)', '', UNUSED, 63)
     scale_omega_rad_s: float = field(2.5, 'omega at full stick (negative inverts the stick)',
-                                     'rad/s', -SCALE_OMEGA_MAX, SCALE_OMEGA_MAX,
-                                     aliases=('scale_omega',))
+                                     'rad/s', -SCALE_OMEGA_MAX, SCALE_OMEGA_MAX)
     scale_omega_turbo_rad_s: float = field(3.927, 'omega at full stick with the turbo button '
-                                           'held', 'rad/s', -SCALE_OMEGA_MAX, SCALE_OMEGA_MAX,
-                                           aliases=('scale_omega_turbo',))
+                                           'held', 'rad/s', -SCALE_OMEGA_MAX, SCALE_OMEGA_MAX)
     axis_gamma: int = field(3, 'index in Joy.axes of the stick for gamma (stick left = '
                             'positive = turn left)', '', UNUSED, 63, note='-1 = none')
     scale_gamma_rad: float = field(0.3, 'gamma at full stick (negative inverts the stick)',
-                                   'rad', -math.pi, math.pi, aliases=('scale_gamma',))
+                                   'rad', -math.pi, math.pi)
     alpha_initial_rad: float = field(0.5236, 'alpha sent at start-up', 'rad',
                                      ref('alpha_min_rad', 0.0), ref('alpha_max_rad', math.pi),
-                                     read_only=True, aliases=('alpha_initial',))
+                                     read_only=True)
     alpha_step_rad: float = field(0.0873, 'alpha change per press of an alpha button or push '
-                                  'of axis_alpha', 'rad', 0.0, math.pi, low_open=True,
-                                  aliases=('alpha_step',))
-    alpha_min_rad: float = field(0.0, 'lowest alpha the buttons reach', 'rad', 0.0, math.pi,
-                                 aliases=('alpha_min',))
+                                  'of axis_alpha', 'rad', 0.0, math.pi, low_open=True)
+    alpha_min_rad: float = field(0.0, 'lowest alpha the buttons reach', 'rad', 0.0, math.pi)
     alpha_max_rad: float = field(1.0472, 'highest alpha the buttons reach', 'rad',
-                                 ref('alpha_min_rad', 0.0), math.pi, aliases=('alpha_max',))
+                                 ref('alpha_min_rad', 0.0), math.pi)
     alpha_up_button: int = field(UNUSED, 'index in Joy.buttons of the button that steps alpha '
                                  'up', '', UNUSED, 63, note='-1 = none')
     alpha_down_button: int = field(UNUSED, 'index in Joy.buttons of the button that steps '
@@ -140,7 +134,7 @@ class TeleopParams:
         if self.require_enable_button and self.enable_button == UNUSED:
             raise ValueError('enable_button = -1 is not allowed while require_enable_button '
                              'is true: it must be a button index in [0, 63]')
-        used = {}
+        used: dict[int, str] = {}
         for name in BUTTON_FIELDS:
             index = getattr(self, name)
             if name == 'enable_button' and not self.require_enable_button:
@@ -157,11 +151,13 @@ class TeleopParams:
 
         Lists become tuples, so the result stays hashable and immutable.
         """
-        known = {f.name for f in fields(cls)} | set(aliases(cls))
+        known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
-            raise ValueError(f'unknown teleop parameter(s): {", ".join(unknown)}')
-        clean = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+            raise ValueError('unknown teleop parameter(s): ' + ', '.join(
+                renamed_message(k) or k for k in unknown))
+        clean: dict[str, typing.Any] = {k: tuple(v) if isinstance(v, list) else v
+                                        for k, v in values.items()}
         return cls(**clean)
 
 
@@ -220,7 +216,7 @@ class Output:
     cycle. problems: report them (throttled by key).
     """
 
-    command: Command = None
+    command: typing.Optional[Command] = None
     cycle_gait: bool = False
     cycle_head_correction: bool = False
     problems: tuple = ()
@@ -370,6 +366,7 @@ class Teleop:
         # Joy messages also publish, so a tick repeats the command only when they are
         # slower than the publish rate; half a period of slack absorbs timer jitter.
         if now_s - self._last_publish_s >= 0.5 / self._params.publish_rate_hz:
+            assert self._last_command is not None      # active: a command was sent
             command = replace(self._last_command, alpha=self._alpha)
             self._last_command = command
             self._last_publish_s = now_s

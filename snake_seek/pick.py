@@ -30,7 +30,7 @@ import sys
 
 import numpy as np
 
-from snake_gait.cli_support import ArgumentParser, parse_args, RENAMED_FLAGS, run_main
+from snake_gait.cli_support import ArgumentParser, parse_args, run_main
 from snake_seek.detector import ColorDetector, ColorParams, HUE_MAX
 
 
@@ -101,7 +101,7 @@ def _main(argv):
     import cv2
     import yaml
     ap = build_parser()
-    args = parse_args(ap, argv, RENAMED_FLAGS['snake-seek-pick'])
+    args = parse_args(ap, argv)
     if not 0.0 <= args.percentile < 50.0:
         ap.error(f'--percentile {args.percentile:g}: it must be in [0, 50)')
     bgr = cv2.imread(args.image, cv2.IMREAD_COLOR)

@@ -24,8 +24,8 @@ import sys
 import pytest
 from snake_description.cli import main as urdf_main
 from snake_driver.cli import main as servo_main
-from snake_gait.cli_support import RENAMED_FLAGS
 from snake_gait.demo import main as gait_demo_main
+from snake_gait.renamed import RENAMED
 from snake_seek.pick import main as pick_main
 from snake_sim.cli.replay import main as replay_main
 from snake_sim.cli.results import main as results_main
@@ -85,18 +85,17 @@ def test_the_console_script_prints_two_lines():
         "try 'snake-sim --help' for the options"]
 
 
-@pytest.mark.parametrize('prog', sorted(RENAMED_FLAGS))
-def test_old_flag_names_are_hidden_from_help_and_still_work(prog, capsys):
+@pytest.mark.parametrize('prog', sorted(CLIS))
+def test_old_flag_names_are_not_in_help(prog, capsys):
     with pytest.raises(SystemExit) as e:
         CLIS[prog](['--help'])
     assert e.value.code == 0
     text = capsys.readouterr().out
-    for old, new in RENAMED_FLAGS[prog].items():
+    for old in (k for k in RENAMED if k.startswith('--')):
         assert not re.search(rf'(?<![\w-]){re.escape(old)}(?![\w-])', text), old
-        assert new in text, new
 
 
-def test_seek_pick_sizes_have_units_and_the_old_names_warn(tmp_path, capsys):
+def test_seek_pick_sizes_have_units_and_the_old_names_are_refused(tmp_path, capsys):
     import cv2
     import numpy as np
     img = np.full((60, 80, 3), 200, np.uint8)
@@ -109,9 +108,9 @@ def test_seek_pick_sizes_have_units_and_the_old_names_warn(tmp_path, capsys):
     doc = yaml.safe_load(out.read_text())
     assert (doc['target_height_m'], doc['target_width_m']) == (0.2, 0.1)
     capsys.readouterr()
-    assert pick_main([path, '--roi', '30,20,15,20', '--height', '0.3', '--out', str(out)]) == 0
-    assert yaml.safe_load(out.read_text())['target_height_m'] == 0.3
-    assert 'warning: --height is deprecated' in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:   # the old name: an error naming the new one
+        pick_main([path, '--roi', '30,20,15,20', '--height', '0.3', '--out', str(out)])
+    assert e.value.code == 2 and '--height-m' in capsys.readouterr().err
 
 
 def test_seek_refuses_no_camera_in_one_line(tmp_path, capsys):

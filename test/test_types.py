@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The three cores type-check with mypy (setup.cfg [mypy]: every def annotated)."""
+"""Every module type-checks with mypy (setup.cfg [mypy]); in the cores every def is annotated."""
 
 import configparser
 import importlib.util
@@ -24,13 +24,17 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 # The cores: the gait, the simulation's physics and the driver (no rclpy in any of them).
-CORES = {
-    'snake_gait': ('params', 'generator', 'serpenoid', 'corrections', 'correction_modes',
-                   'adaptive', 'joints', 'validation', 'quaternion', 'commands',
-                   'correction_tables', 'resources'),
-    'snake_sim/physics': ('sim', 'sensors', 'ground', 'scene', 'params'),
-    'snake_driver': ('protocols', 'link', 'calibration', 'commands'),
-}
+CORES = (
+    'snake_gait.params', 'snake_gait.generator', 'snake_gait.serpenoid',
+    'snake_gait.corrections', 'snake_gait.correction_modes', 'snake_gait.adaptive',
+    'snake_gait.joints', 'snake_gait.validation', 'snake_gait.quaternion',
+    'snake_gait.commands', 'snake_gait.correction_tables', 'snake_gait.resources',
+    'snake_gait.loop', 'snake_gait.registry', 'snake_gait.renamed', 'snake_gait.fields',
+    'snake_sim.physics.sim', 'snake_sim.physics.sensors', 'snake_sim.physics.ground',
+    'snake_sim.physics.scene', 'snake_sim.physics.params',
+    'snake_driver.protocols', 'snake_driver.link', 'snake_driver.calibration',
+    'snake_driver.commands',
+)
 
 needs_mypy = pytest.mark.skipif(importlib.util.find_spec('mypy') is None,
                                 reason='mypy is not installed (requirements/test.txt has it; '
@@ -43,14 +47,25 @@ def _config():
     return cfg
 
 
-def test_mypy_checks_every_core_module_strictly():
+def test_mypy_checks_every_module_and_the_cores_strictly():
+    from lint_paths import PACKAGES
     cfg = _config()
     files = {f.strip() for f in cfg['mypy']['files'].replace('\n', ' ').split(',') if f.strip()}
-    wanted = {f'{pkg}/{m}.py' for pkg, mods in CORES.items() for m in mods}
-    assert wanted <= files, sorted(wanted - files)
-    assert all((ROOT / f).is_file() for f in files), 'setup.cfg [mypy] names a missing file'
-    for option in ('disallow_untyped_defs', 'disallow_incomplete_defs', 'check_untyped_defs'):
-        assert cfg['mypy'].getboolean(option), f'{option} is off'
+    assert set(PACKAGES) <= files, sorted(set(PACKAGES) - files)     # every package, whole
+    assert cfg['mypy'].getboolean('check_untyped_defs')
+    wanted = set(CORES)
+    strict = [s for s in cfg.sections() if s.startswith('mypy-')
+              and cfg[s].getboolean('disallow_untyped_defs', False)]
+    assert len(strict) == 1, strict
+    modules = set(strict[0][len('mypy-'):].split(','))
+    assert wanted <= modules, sorted(wanted - modules)
+    for option in ('disallow_untyped_defs', 'disallow_incomplete_defs'):
+        assert cfg[strict[0]].getboolean(option), f'{option} is off for the cores'
+    # Only the two nodes being rewritten on another branch (issue 17) are skipped.
+    skipped = {m for s in cfg.sections() if s.startswith('mypy-')
+               and cfg[s].getboolean('ignore_errors', False)
+               for m in s[len('mypy-'):].split(',')}
+    assert skipped <= {'snake_sim.sim_node', 'snake_driver.driver_node'}, skipped
 
 
 @needs_mypy

@@ -29,8 +29,7 @@ import sys
 import time
 
 from snake_gait.cli_support import ArgumentParser, finite, in_degrees, make_dirs, parse_args
-from snake_gait.cli_support import positive
-from snake_gait.cli_support import RENAMED_FLAGS, run_main
+from snake_gait.cli_support import positive, run_main
 from snake_sim.physics.params import ACTUATIONS
 
 EPILOG = """\
@@ -311,7 +310,7 @@ def main(argv=None):
 
 def _main(argv):
     parser = build_parser()
-    args = parse_args(parser, argv, RENAMED_FLAGS['snake-sim'])
+    args = parse_args(parser, argv)
     if args.actuation != 'ideal' and not args.pipeline:
         parser.error(f"--actuation {args.actuation} is the robot's command path: it needs "
                      '--pipeline (50 Hz commands, as the nodes send them)')

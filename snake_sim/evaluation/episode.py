@@ -34,16 +34,19 @@ orientation from sim_params), every sample delivered since its previous tick wit
 import dataclasses
 import math
 import time
+import typing
 
 import numpy as np
 
 from snake_gait import quaternion
 from snake_gait.corrections import HeadSensors
 from snake_gait.generator import GaitGenerator
+from snake_gait.loop import GaitLoop
+from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.validation import in_range
 from snake_sim.evaluation.metrics import compute_metrics
-from snake_sim.physics.params import SimParams
 from snake_sim.physics.actuation import make_actuation
+from snake_sim.physics.params import SimParams
 from snake_sim.physics.sensors import ImuModel
 from snake_sim.physics.sim import SnakeSim
 
@@ -80,8 +83,8 @@ class EpisodeResult:
     joint_names: tuple
     series: dict
     metrics: dict
-    frames: list = None
-    frame_times: np.ndarray = None
+    frames: list | None = None
+    frame_times: np.ndarray | None = None
     wall_time_s: float = 0.0
     steps: int = 0
 
@@ -144,7 +147,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
             on_start(sim)
         gen = GaitGenerator(gait_params) if generator is None else generator
         recorder = SeriesRecorder(len(sim.joint_names), sp.n_segments, n_steps)
-        frames, frame_times = ([], []) if camera else (None, None)
+        frames: typing.Any = [] if camera else None
+        frame_times: typing.Any = [] if camera else None
         frame_dt = 1.0 / sp.camera_rate_hz
         next_frame = 0.0
         phase_prev = 0.0
@@ -156,7 +160,7 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
             follower = make_actuation(actuation, sim.joint_names, command_extrapolation_s,
                                       phase_s=actuation_phase_s, baud=actuation_baud,
                                       step_s=sp.dt_s)
-            tick = _PipelineTick(sim, gen, cmd_rate, follower)
+            tick = _PipelineTick(sim, gen, gait_params, cmd_rate, follower)
         done = False
         for i in range(n_steps):
             if pipeline:
@@ -212,35 +216,37 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
 
 
 class _PipelineTick:
-    """The gait_node + sim_node loop in sim-owned time, one physics step at a time."""
+    """
+    The gait_node + sim_node loop in sim-owned time, one physics step at a time.
 
-    def __init__(self, sim, gen, rate_hz, follower):
+    The gait side is gait_node's own loop (snake_gait.loop.GaitLoop): its dt rule on
+    integer-nanosecond tick times, its IMU sample rule (the stamp sim_node would put on each
+    sample, its age at the tick) and its watchdog. The servo side is follower, the command
+    path (snake_sim.physics.actuation: the ideal one, or the robot's chain, link and board).
+    """
+
+    def __init__(self, sim, gen, params, rate_hz, follower):
         self.sim = sim
-        self.gen = gen
-        self.period_s = 1.0 / rate_hz
+        self.loop = GaitLoop(params, GaitNodeSettings(rate_hz=rate_hz), generator=gen)
         self._period_ns = int(round(1e9 / rate_hz))
-        self._last_tick_s = None
         self.imu = ImuModel(sim.params)
         self.follower = follower       # the command path (snake_sim.physics.actuation)
         self.k = 1                     # the next gait tick is at k periods
-        self.pending = []              # IMU samples delivered since the last gait tick
         self.ticked = False
         self._dt = sim.params.dt_s
 
     def before_step(self, out):
         """Tick the gait if its time has come before the next physics step; apply targets."""
         sim = self.sim
-        # Tick times as gait_node sees them on /clock (integer ns) and its dt rule: one
-        # period first, then the difference of the clock readings.
-        t_tick = (self.k * self._period_ns) * 1e-9
+        # Tick times as gait_node sees them on /clock (integer ns).
+        t_ns = self.k * self._period_ns
+        t_tick = t_ns * 1e-9
         # sim_node steps every physics step up to the period's end, publishes the clock,
         # and gait_node's timer ticks at that clock: the gait runs once the next physics
         # step would pass its tick time.
         self.ticked = sim.time_s + self._dt > t_tick + 1e-9
         if self.ticked:
-            dt = self.period_s if self._last_tick_s is None else t_tick - self._last_tick_s
-            self._last_tick_s = t_tick
-            out = self.gen.step(dt, sensors=self._sensors(t_tick))
+            out = self.loop.tick(t_ns).output
             # The command is for the tick's time, which lies between physics steps.
             self.follower.command(t_tick, out.positions, out.velocities)
             self.k += 1
@@ -253,20 +259,15 @@ class _PipelineTick:
 
     def after_step(self):
         """Let the IMU model take and deliver its samples for the step just made."""
-        got = self.imu.update(self.sim.time_s, self.sim.imu)
-        if got:
-            self.pending.extend(got)
-
-    def _sensors(self, t_tick):
-        # Every sample delivered since the last tick, oldest first, each with its age: what
-        # gait_node hands the gait from head/imu.
-        samples, self.pending = self.pending, []
-        if not samples:
-            return None
-        return tuple(HeadSensors(yaw_rad=None if s.orientation is None
-                                 else quaternion.yaw(*s.orientation),
-                                 yaw_rate_rad_s=s.angular_velocity[2],
-                                 age_s=t_tick - s.t_s) for s in samples)
+        for s in self.imu.update(self.sim.time_s, self.sim.imu):
+            # Stamped as sim_node stamps it (sim time, integer ns); it reaches gait_node at
+            # its delivery time, never before its stamp.
+            stamp_ns = int(round(s.t_s * 1e9))
+            sec, nanosec = divmod(stamp_ns, 10**9)
+            arrival_ns = int(round(s.delivery_s * 1e9))
+            now_s = (sec + nanosec * 1e-9 if arrival_ns <= stamp_ns
+                     else arrival_ns * 1e-9)
+            self.loop.imu(sec, nanosec, s.orientation, s.angular_velocity[2], now_s)
 
 
 def _idle_output(sim):

@@ -54,7 +54,7 @@ def _clean(x):
 
 def report_dict(result, run_info=None, files=None):
     """Return the report of an EpisodeResult as a JSON-ready dict."""
-    out = {'schema': SCHEMA}
+    out: dict = {'schema': SCHEMA}
     out.update(result.metrics)
     out['params'] = {'gait': dataclasses.asdict(result.gait_params),
                      'sim': result.sim_params.to_dict(),

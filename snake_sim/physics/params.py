@@ -219,18 +219,18 @@ class SimNodeSettings:
     command_timeout_s: float = field(0.5, 'no joint_commands for this long (node clock): hold '
                                      'the pose', 's', 0.0, 3600.0,
                                      note='0.0 disables, else at least 0.01 s',
-                                     min_on=0.01, aliases=('command_timeout',))
+                                     min_on=0.01)
     command_extrapolation_s: float = field(
         0.05, 'between commands, targets follow the command velocity for up to this long (a '
         'servo move time)', 's', 0.0, 1.0, note='0.0 = hold each command')
     actuation: str = field('ideal', 'command path to the servos: ideal (each command followed '
                            'at every physics step, only the simulation has it) or a board '
-                           '(the driver\'s actuation chain and link, frames at the board\'s '
+                           "(the driver's actuation chain and link, frames at the board's "
                            'cadence, the board model)', choices=ACTUATIONS, read_only=True)
     actuation_baud: int = field(0, 'line speed of the simulated board', 'bit/s', 0, 10_000_000,
-                                note='0 = the protocol\'s default', read_only=True)
+                                note="0 = the protocol's default", read_only=True)
     actuation_phase_s: float = field(0.0, 'when the simulated link connects: the phase of its '
-                                     'frames against the gait\'s ticks', 's', 0.0, 1.0,
+                                     "frames against the gait's ticks", 's', 0.0, 1.0,
                                      read_only=True)
     state_rate_hz: float = field(50.0, 'joint_states, odom, body/odom and TF rate (sim time)',
                                  'Hz', 0.1, 1000.0)

@@ -30,7 +30,6 @@ import math
 import typing
 
 import numpy as np
-import numpy.typing as npt
 
 if typing.TYPE_CHECKING:
     from snake_sim.physics.params import SimParams
