@@ -70,7 +70,7 @@ def detector_timing(frames=300, passes=3):
     Wall-clock and process CPU time (p50, p99) over passes x frames detections: on a shared
     machine the wall clock's tail holds the time other processes took the core.
     """
-    from snake_gait.resources import config_path
+    from snake_common.resources import config_path
     from snake_seek.detector import load_detector
     from snake_sim.physics.params import SimParams
     from snake_sim.physics.seek_scene import build_seek_scene, random_layout

@@ -22,8 +22,8 @@ snake-urdf: print (or write) the snake's URDF, the one sim_node and RViz use.
 import math
 import sys
 
+from snake_common.cli_support import ArgumentParser, in_degrees, run_main
 from snake_description.urdf import build_urdf
-from snake_gait.cli_support import ArgumentParser, in_degrees, run_main
 
 
 def main(argv=None):

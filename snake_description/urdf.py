@@ -24,7 +24,7 @@ One URDF serves PyBullet, robot_state_publisher and RViz. The tree, head to tail
             segment_2     (its frame at joint 1; its box centred spacing/2 behind it)
               joint_2_yaw ...
 
-The axes carry the sign convention of snake_gait.joints: a positive joint angle turns the
+The axes carry the sign convention of snake_common.joints: a positive joint angle turns the
 part in front of the joint (the parent) relative to the part behind it (the child)
 positively about z (yaw: front turns left) or y (pitch: front tips down); the child turns
 the other way relative to the parent, hence the negative axes.
@@ -36,8 +36,8 @@ The ROS version adds sensor frames fixed to the head: head_imu_link, head_camera
 import math
 from xml.sax.saxutils import quoteattr
 
-from snake_gait.joints import check_n_segments, pitch_name, yaw_name
-from snake_gait.validation import in_range
+from snake_common.joints import check_n_segments, pitch_name, yaw_name
+from snake_common.validation import in_range
 
 # The camera sits at the front of the head, a little above its centre line.
 CAMERA_FORWARD_FRACTION = 0.5   # of the segment length, from the head's centre

@@ -709,7 +709,7 @@ PULSE_PERIOD_S = {'ssc32': 0.02, 'maestro': 0.02, 'lsc': 0.02, 'lx16a': None}
 
 def make_board(protocol: str, **kwargs: typing.Any) -> Board:
     """Return a fresh board for a snake_driver protocol name (ValueError if unknown)."""
-    from snake_gait.validation import one_of
+    from snake_common.validation import one_of
     one_of('protocol', protocol, tuple(BOARDS))
     return BOARDS[protocol](**kwargs)
 

@@ -28,14 +28,14 @@ import dataclasses
 import math
 import typing
 
-from snake_gait.renamed import renamed_message
-from snake_gait.resources import config_path
-from snake_gait.validation import in_range, one_of
+from snake_common.renamed import renamed_message
+from snake_common.resources import config_path
+from snake_common.validation import in_range, one_of
 
 JOINT_KEYS = ('channel', 'neutral_us', 'direction', 'us_per_rad', 'pulse_at_plus_90_us',
               'pulse_at_minus_90_us', 'min_us', 'max_us', 'servo_max_speed_rad_s')
 TOP_KEYS = ('description', 'defaults', 'joints')
-# Old keys of a joint (snake_gait.renamed has the new names): refused, naming the new one.
+# Old keys of a joint (snake_common.renamed has the new names): refused, naming the new one.
 OLD_KEYS = ('max_speed_rad_s',)
 SEED_CALIBRATION = 'seed_robot.yaml'
 
@@ -225,7 +225,7 @@ def _check_keys(where: str, mapping: object, allowed: typing.Collection[str]) ->
 
 
 def _renamed(source: str, where: str, mapping: typing.Any) -> typing.Any:
-    """Return mapping; an old key (snake_gait.renamed) raises CalibrationError naming the new."""
+    """Return mapping; an old key (snake_common.renamed) raises CalibrationError naming the new."""
     if isinstance(mapping, dict):
         for k in mapping:
             if k in OLD_KEYS:
@@ -320,7 +320,7 @@ def default_calibration_path(name: str = SEED_CALIBRATION) -> str:
     """
     Return the path of the packaged calibration config/calibration/<name>.
 
-    Found by snake_gait.resources.config_path (installed share directory, else the source
+    Found by snake_common.resources.config_path (installed share directory, else the source
     tree); raises CalibrationError naming the places looked in when neither has it.
     """
     try:

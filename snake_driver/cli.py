@@ -33,13 +33,13 @@ import os
 import sys
 import time
 
+from snake_common.cli_support import ArgumentParser, finite, from_field, number, positive, run_main
+from snake_common.joints import joint_names
 from snake_driver.calibration import check_fits_protocol, default_calibration_path
 from snake_driver.calibration import load_calibration
 from snake_driver.link import LinkConfig, ServoLink
 from snake_driver.node_settings import DriverSettings
 from snake_driver.protocols import make_protocol
-from snake_gait.cli_support import ArgumentParser, finite, from_field, number, positive, run_main
-from snake_gait.joints import joint_names
 
 
 def _link_options(ap, defaults=True):

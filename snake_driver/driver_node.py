@@ -39,6 +39,11 @@ from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from snake_common.callback_guard import CallbackGuard
+from snake_common.diagnostics import diagnostic_array
+from snake_common.joints import joint_names
+from snake_common.node_support import FieldParameters, guard_lifecycle_transitions
+from snake_common.node_support import ParameterFlow, run_node
 from snake_driver.actuation import servo_chain
 from snake_driver.calibration import check_fits_protocol, default_calibration_path
 from snake_driver.calibration import load_calibration
@@ -46,12 +51,7 @@ from snake_driver.commands import RateMeter
 from snake_driver.link import LinkConfig
 from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import maestro_error_text, make_protocol
-from snake_gait.callback_guard import CallbackGuard
 from snake_gait.commands import CommandWatchdog, JointCommandRejected, parse_joint_targets
-from snake_gait.diagnostics import diagnostic_array
-from snake_gait.joints import joint_names
-from snake_gait.node_support import FieldParameters, guard_lifecycle_transitions
-from snake_gait.node_support import ParameterFlow, run_node
 
 
 class ConfigError(ValueError):
@@ -69,7 +69,7 @@ class DriverNode(LifecycleNode):
         self._active = False
         self._config_error = ''
         self._entities = []
-        # Declared from the dataclass's field metadata (snake_gait.fields), old names too.
+        # Declared from the dataclass's field metadata (snake_common.fields), old names too.
         self._fields = FieldParameters(self)
         try:
             self._fields.declare(DriverSettings)

@@ -40,13 +40,13 @@ import threading
 import time
 import typing
 
+from snake_common.fields import field, validate
+from snake_common.validation import in_range
 from snake_driver.boards import PULSE_PERIOD_S
 from snake_driver.commands import step_limit
 from snake_driver.node_settings import DriverSettings
 from snake_driver.protocols import line_time_s, max_frame_rate_hz, ProtocolError
 from snake_driver.protocols import Protocol, Query, QueryResult, StaleReply
-from snake_gait.fields import field, validate
-from snake_gait.validation import in_range
 
 # How far ahead of the line's real pace the writer may run (s): the UART's buffer absorbs it,
 # so a late wake-up does not cost a frame.

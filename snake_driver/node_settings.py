@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-driver_node's parameters, declared once in dataclass field metadata (snake_gait.fields).
+driver_node's parameters, declared once in dataclass field metadata (snake_common.fields).
 
 Pure: driver_node declares its parameters from it (dotted names such as
 reconnect.min_backoff_s come from ros_name) and tools/param_tables.py writes the
@@ -22,10 +22,10 @@ docs/driver.md table from it.
 
 import dataclasses
 
+from snake_common.fields import field, validate
+from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_driver.calibration import SEED_CALIBRATION
 from snake_driver.protocols import PROTOCOLS
-from snake_gait.fields import field, validate
-from snake_gait.joints import DEFAULT_N_SEGMENTS
 
 # The packaged calibration used when calibration_file is empty, per protocol: the seed
 # robot's servos numbered as that controller numbers them (LSC-16 ports from 1; LX-16A

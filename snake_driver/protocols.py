@@ -579,7 +579,7 @@ PROTOCOLS = ('ssc32', 'maestro', 'lsc', 'lx16a')
 def make_protocol(name: str, maestro_device_number: int | None = -1,
                   maestro_set_multiple: bool = True) -> Protocol:
     """Return the Protocol called name; raises ValueError naming `protocol` otherwise."""
-    from snake_gait.validation import one_of
+    from snake_common.validation import one_of
     one_of('protocol', name, PROTOCOLS)
     if name == 'ssc32':
         return Ssc32()

@@ -31,9 +31,9 @@ import typing
 
 import numpy as np
 
+from snake_common.resources import resolve
 from snake_gait.correction_tables import read_table, table_for
 from snake_gait.corrections import GaitState, KinematicCorrection, Samples
-from snake_gait.resources import resolve
 
 if typing.TYPE_CHECKING:
     from snake_gait.params import GaitParams

@@ -27,7 +27,7 @@ import os
 import typing
 import warnings
 
-from snake_gait.resources import config_dirs
+from snake_common.resources import config_dirs
 import yaml
 
 if typing.TYPE_CHECKING:

@@ -27,8 +27,8 @@ import sys
 
 import numpy as np
 
-from snake_gait.cli_support import ArgumentParser, make_dirs, number, parse_args, positive
-from snake_gait.cli_support import run_main
+from snake_common.cli_support import ArgumentParser, make_dirs, number, parse_args, positive
+from snake_common.cli_support import run_main
 from snake_gait.generator import GaitGenerator, ideal_head_angle
 from snake_gait.params import GaitParams, OMEGA_MAX_RAD_S
 

@@ -32,12 +32,12 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
-from snake_gait.callback_guard import CallbackGuard
+from snake_common.callback_guard import CallbackGuard
+from snake_common.node_support import check_file, check_topic, FieldParameters, OutputCheck
+from snake_common.node_support import ParameterFlow, run_node
 from snake_gait.correction_modes import check_correction
 from snake_gait.loop import GaitLoop, LogLine
 from snake_gait.node_settings import GaitNodeSettings
-from snake_gait.node_support import check_file, check_topic, FieldParameters, OutputCheck
-from snake_gait.node_support import ParameterFlow, run_node
 from snake_gait.params import GaitParams
 from snake_gait.ros2_control import controller_order, reorder
 from std_msgs.msg import Float64MultiArray
@@ -59,7 +59,7 @@ class GaitNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('gait_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_gait.fields), old names too.
+        # Declared from the dataclasses' field metadata (snake_common.fields), old names too.
         self._fields = FieldParameters(self)
         # Dynamic typing: a bare `head_correction:=off` arrives as YAML false.
         self._fields.declare(GaitParams, dynamic_typing=('head_correction',))
@@ -113,7 +113,7 @@ class GaitNode(Node):
 
     def _check_settings(self, values):
         # A candidate set ({parameter name: value}): every value checked, files and topics
-        # too, before anything is applied (snake_gait.node_support.ParameterFlow).
+        # too, before anything is applied (snake_common.node_support.ParameterFlow).
         params = self._gait_params_from(values)
         settings = self._settings_from(values)
         if 'controller_joints' in values:

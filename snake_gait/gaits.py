@@ -20,7 +20,7 @@ GaitParams in force, and gives
 
     waveform(phase, omega, alpha, gamma, rates) -> (positions, velocities)
 
-new numpy arrays of 2 (n_segments - 1) joints, all yaw then all pitch (snake_gait.joints
+new numpy arrays of 2 (n_segments - 1) joints, all yaw then all pitch (snake_common.joints
 order): the plain law for the live inputs (phase rad, omega rad/s, alpha rad, gamma rad as
 an array, one per yaw joint, travelling down the body with the wave; rates = (alpha's rate
 rad/s, gamma's rates rad/s per yaw joint)). Velocities are the analytic time derivative.

@@ -36,14 +36,14 @@ import typing
 
 import numpy as np
 
+from snake_common.joints import joint_names
+from snake_common.validation import finite
 from snake_gait import serpenoid
 from snake_gait.adaptive import TravelDirection
 from snake_gait.correction_modes import make_correction
 from snake_gait.corrections import GaitState, HeadSensors, Samples
 from snake_gait.gaits import gait_info, make_gait
-from snake_gait.joints import joint_names
 from snake_gait.params import GaitParams, OMEGA_MAX_RAD_S
-from snake_gait.validation import finite
 
 # Flags a GaitOutput may carry (the node turns them into throttled warnings).
 CORRECTION_SCALED = 'correction_scaled'   # g lowered to keep joint 1 within its limit

@@ -27,8 +27,8 @@ figures of the node's own rules.
 import math
 import typing
 
+from snake_common import quaternion
 from snake_gait import generator as gen_mod
-from snake_gait import quaternion
 from snake_gait.commands import CommandWatchdog, default_cmd_vel_gains, ParsedCommand
 from snake_gait.commands import parse_gait_command, twist_to_command
 from snake_gait.corrections import HeadSensors

@@ -15,13 +15,13 @@
 """
 The gait and teleop nodes' own settings (not gait parameters), declared once.
 
-Pure dataclasses with field metadata (snake_gait.fields): the nodes declare their
+Pure dataclasses with field metadata (snake_common.fields): the nodes declare their
 parameters from them, and tools/param_tables.py writes the docs tables from them.
 """
 
 import dataclasses
 
-from snake_gait.fields import field, validate
+from snake_common.fields import field, validate
 
 
 @dataclasses.dataclass(frozen=True)

@@ -17,7 +17,7 @@ Gait parameters: one frozen dataclass, validated on construction.
 
 Every error names the field, the value and the allowed range, so a bad YAML file or a bad
 `ros2 param set` is answered with a reason. Units: rad, rad/s, rad/s^2, s.
-Each field is declared once, with its description, unit and range (snake_gait.fields): the
+Each field is declared once, with its description, unit and range (snake_common.fields): the
 node's parameter descriptors and the README table are derived from it.
 """
 
@@ -25,10 +25,10 @@ import dataclasses
 import math
 import typing
 
+from snake_common.fields import dep, field, ref, validate
+from snake_common.validation import one_of
 from snake_gait import serpenoid
-from snake_gait.fields import dep, field, ref, validate
 from snake_gait.registry import correction_modes, gait_names, OMEGA_MAX_RAD_S
-from snake_gait.validation import one_of
 
 # The gaits registered at import (snake_gait.gaits); validation asks the registry itself, so
 # a gait registered later is accepted too.
@@ -168,7 +168,7 @@ class GaitParams:
             # YAML (a params file, `-p head_correction:=off`, `ros2 param set`) reads a bare
             # off as false: false means off.
             object.__setattr__(self, 'head_correction', 'off')
-        validate(self)   # every field's range, from its metadata (snake_gait.fields)
+        validate(self)   # every field's range, from its metadata (snake_common.fields)
         one_of('gait', self.gait, gait_names())     # the registry, as it is now
         if isinstance(self.head_correction, bool):
             raise ValueError(f'head_correction = {self.head_correction!r} is not allowed: it '

@@ -32,11 +32,11 @@ from dataclasses import replace
 import math
 import typing
 
-from snake_gait.fields import field
-from snake_gait.fields import ref
-from snake_gait.fields import validate
+from snake_common.fields import field
+from snake_common.fields import ref
+from snake_common.fields import validate
+from snake_common.renamed import renamed_message
 from snake_gait.registry import correction_modes, gait_names, OMEGA_MAX_RAD_S
-from snake_gait.renamed import renamed_message
 
 # The values gait_node accepts for its `gait` and `head_correction` parameters (the names in
 # snake_gait.registry).
@@ -127,7 +127,7 @@ class TeleopParams:
                                    'timeout', 'Hz', 0.0, 1000.0, low_open=True, read_only=True)
 
     def __post_init__(self):
-        validate(self)   # every field's type and range, from its metadata (snake_gait.fields)
+        validate(self)   # every field's type and range, from its metadata (snake_common.fields)
         if self.axis_omega == UNUSED:
             raise ValueError('axis_omega = -1 is not allowed: it must be an axis index in '
                              '[0, 63] (the stick that drives the snake)')

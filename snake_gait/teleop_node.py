@@ -31,10 +31,10 @@ from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 from sensor_msgs.msg import Joy
 
-from snake_gait.callback_guard import CallbackGuard
+from snake_common.callback_guard import CallbackGuard
+from snake_common.node_support import check_node, FieldParameters, ParameterFlow
+from snake_common.node_support import run_node
 from snake_gait.node_settings import TeleopNodeSettings
-from snake_gait.node_support import check_node, FieldParameters, ParameterFlow
-from snake_gait.node_support import run_node
 from snake_gait.teleop import Command
 from snake_gait.teleop import next_in_cycle
 from snake_gait.teleop import Teleop
@@ -54,7 +54,7 @@ class TeleopNode(Node):
     def __init__(self, **kwargs):
         """Declare parameters, validate them (ValueError names the bad one), wire topics."""
         super().__init__('teleop_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_gait.fields), old names too.
+        # Declared from the dataclasses' field metadata (snake_common.fields), old names too.
         self._fields = FieldParameters(self)
         self._fields.declare(TeleopParams)
         self._fields.declare(TeleopNodeSettings)

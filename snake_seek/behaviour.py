@@ -43,7 +43,7 @@ import dataclasses
 import math
 import typing
 
-from snake_gait.fields import field, ref, validate
+from snake_common.fields import field, ref, validate
 from snake_gait.registry import OMEGA_MAX_RAD_S
 
 STATES = ('idle', 'approach', 'arrived', 'lost', 'search')
@@ -126,7 +126,7 @@ class SeekParams:
                                   '(target_node publishes only found targets)', '', 0.0, 1.0)
 
     def __post_init__(self):
-        validate(self)   # every field's type and range, from its metadata (snake_gait.fields)
+        validate(self)   # every field's type and range, from its metadata (snake_common.fields)
         if self.search_first_direction not in (-1, 1) or isinstance(
                 self.search_first_direction, bool):
             raise ValueError(f'search_first_direction = {self.search_first_direction!r} is '

@@ -41,7 +41,7 @@ import math
 import cv2
 import numpy as np
 
-from snake_gait.validation import in_range, one_of
+from snake_common.validation import in_range, one_of
 
 KINDS = ('color', 'aruco')
 HUE_MAX = 179          # OpenCV's 8-bit hue is degrees / 2: 0 .. 179

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-target_node's and seek_node's own settings, declared once (snake_gait.fields).
+target_node's and seek_node's own settings, declared once (snake_common.fields).
 
 The seek behaviour's parameters are SeekParams (snake_seek.behaviour); these are the
 nodes' other settings. Pure dataclasses: the nodes declare their parameters from them and
@@ -22,7 +22,7 @@ tools/param_tables.py writes the docs tables from them.
 
 import dataclasses
 
-from snake_gait.fields import field, validate
+from snake_common.fields import field, validate
 from snake_seek.detector import KINDS
 
 

@@ -30,7 +30,7 @@ import sys
 
 import numpy as np
 
-from snake_gait.cli_support import ArgumentParser, parse_args, run_main
+from snake_common.cli_support import ArgumentParser, parse_args, run_main
 from snake_seek.detector import ColorDetector, ColorParams, HUE_MAX
 
 

@@ -39,9 +39,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from snake_gait.callback_guard import CallbackGuard
-from snake_gait.diagnostics import diagnostic_array
-from snake_gait.node_support import FieldParameters, ParameterFlow, run_node
+from snake_common.callback_guard import CallbackGuard
+from snake_common.diagnostics import diagnostic_array
+from snake_common.node_support import FieldParameters, ParameterFlow, run_node
 from snake_seek.behaviour import SeekBehaviour, SeekParams
 from snake_seek.detector import Detection
 from snake_seek.node_settings import SeekNodeSettings
@@ -76,7 +76,7 @@ class SeekNode(Node):
     def __init__(self, **kwargs):
         """Declare parameters, validate them (ValueError names the bad one), wire topics."""
         super().__init__('seek_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_gait.fields).
+        # Declared from the dataclasses' field metadata (snake_common.fields).
         self._fields = FieldParameters(self)
         self._fields.declare(SeekParams)
         self._fields.declare(SeekNodeSettings)

@@ -36,11 +36,11 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
-from snake_gait.callback_guard import CallbackGuard
-from snake_gait.diagnostics import diagnostic_array
-from snake_gait.node_support import check_file, FieldParameters, OutputCheck
-from snake_gait.node_support import ParameterFlow, run_node
-from snake_gait.resources import resolve
+from snake_common.callback_guard import CallbackGuard
+from snake_common.diagnostics import diagnostic_array
+from snake_common.node_support import check_file, FieldParameters, OutputCheck
+from snake_common.node_support import ParameterFlow, run_node
+from snake_common.resources import resolve
 from snake_seek.detector import camera_matrix, draw_detection, KINDS, load_detector
 from snake_seek.detector import make_detector
 from snake_seek.images import array_to_image_fields, image_to_array, UnsupportedEncoding
@@ -84,7 +84,7 @@ class TargetNode(Node):
     def __init__(self, **kwargs):
         """Declare parameters, build the detector (ValueError names a bad one), wire topics."""
         super().__init__('target_node', **kwargs)
-        # Declared from the field metadata (snake_seek.node_settings, snake_gait.fields).
+        # Declared from the field metadata (snake_seek.node_settings, snake_common.fields).
         fields = FieldParameters(self)
         fields.declare(TargetNodeSettings)
         ParameterFlow(self, fields, lambda values: TargetNodeSettings(

@@ -41,12 +41,12 @@ from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 
-from snake_gait import quaternion
-from snake_gait.callback_guard import CallbackGuard
+from snake_common import quaternion
+from snake_common.callback_guard import CallbackGuard
+from snake_common.diagnostics import diagnostic_array
+from snake_common.node_support import FieldParameters, ParameterFlow, run_node
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_joint_targets
-from snake_gait.diagnostics import diagnostic_array
-from snake_gait.node_support import FieldParameters, ParameterFlow, run_node
 from snake_sim.evaluation.episode import SeriesRecorder
 from snake_sim.evaluation.report import write_json
 from snake_sim.physics.actuation import make_actuation
@@ -87,7 +87,7 @@ class SimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_gait.fields), old names too.
+        # Declared from the dataclasses' field metadata (snake_common.fields), old names too.
         self._fields = FieldParameters(self)
         self._fields.declare(SimParams, skip=('objects',))   # the scene parameter sets it
         self._fields.declare(SimNodeSettings)

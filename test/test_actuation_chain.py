@@ -27,13 +27,13 @@ import sys
 
 import numpy as np
 import pytest
+from snake_common.joints import joint_names
 from snake_driver.actuation import ActuationChain, servo_chain
 from snake_driver.boards import PULSE_PERIOD_S, SimulatedBoard
 from snake_driver.calibration import default_calibration_path, load_calibration
 from snake_driver.link import LinkConfig
 from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import make_protocol
-from snake_gait.joints import joint_names
 from snake_sim.physics.actuation import BoardActuation, SimulatedLine
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent / 'faults'))

@@ -22,10 +22,10 @@ import subprocess
 import sys
 
 import pytest
+from snake_common.renamed import RENAMED
 from snake_description.cli import main as urdf_main
 from snake_driver.cli import main as servo_main
 from snake_gait.demo import main as gait_demo_main
-from snake_gait.renamed import RENAMED
 from snake_seek.pick import main as pick_main
 from snake_sim.cli.replay import main as replay_main
 from snake_sim.cli.results import main as results_main
@@ -212,7 +212,7 @@ def test_the_bootstrap_warning_filter_is_valid_and_names_the_module():
 
 
 def test_the_revision_comes_from_git_in_a_clone_and_from_the_sdist_file(tmp_path):
-    from snake_gait import resources
+    from snake_common import resources
     rev = resources.source_revision()
     if shutil.which('git') and (ROOT / '.git').exists():
         head = subprocess.run(['git', 'rev-parse', 'HEAD'], cwd=ROOT, capture_output=True,
@@ -226,7 +226,7 @@ def test_the_revision_comes_from_git_in_a_clone_and_from_the_sdist_file(tmp_path
     (pkg.parent / 'package.xml').write_text('<package/>')
     (pkg / 'REVISION').write_text('0123abc\n')
     code = ('import sys; sys.path.insert(0, sys.argv[1]); '
-            'import snake_gait.resources as r; print(r.source_revision())')
+            'import snake_common.resources as r; print(r.source_revision())')
     env = {k: v for k, v in os.environ.items() if not k.startswith('GIT_')}
     env['GIT_CEILING_DIRECTORIES'] = str(tmp_path)
     proc = subprocess.run([sys.executable, '-c', code, str(pkg.parent)], capture_output=True,

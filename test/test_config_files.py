@@ -24,10 +24,10 @@ import pathlib
 
 import pytest
 
+from snake_common.fields import param_name, specs
+from snake_common.node_support import SHARED_PARAMETERS
 from snake_driver.node_settings import DriverSettings
-from snake_gait.fields import param_name, specs
 from snake_gait.node_settings import GaitNodeSettings, TeleopNodeSettings
-from snake_gait.node_support import SHARED_PARAMETERS
 from snake_gait.params import GaitParams
 from snake_gait.teleop import TeleopParams
 from snake_seek.behaviour import SeekParams

@@ -19,13 +19,13 @@ import pathlib
 
 from hypothesis import given, strategies as st
 import pytest
+from snake_common.joints import joint_names
 from snake_driver.calibration import (CalibrationError, check_fits_protocol,
                                       default_calibration_path, JointCalibration,
                                       load_calibration, parse_calibration)
 from snake_driver.commands import RateMeter, step_limit
 from snake_driver.protocols import make_protocol
 from snake_gait.commands import JointCommandRejected, parse_joint_targets
-from snake_gait.joints import joint_names
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SEED = ROOT / 'config' / 'calibration' / 'seed_robot.yaml'

@@ -21,10 +21,10 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
+from snake_common.joints import joint_names
 from snake_gait import serpenoid
 from snake_gait.generator import CORRECTION_SCALED, GAMMA_CLAMPED
 from snake_gait.generator import GaitGenerator, ideal_head_angle, joint_targets
-from snake_gait.joints import joint_names
 from snake_gait.params import GaitParams
 
 BETA9 = 2 * math.pi / 9

@@ -27,8 +27,8 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from snake_common.joints import joint_names
 from snake_gait.gait_node import GaitNode, STATE_NAMES
-from snake_gait.joints import joint_names
 
 
 def make_node(ros, **overrides):

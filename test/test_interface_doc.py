@@ -17,7 +17,7 @@
 import pathlib
 import re
 
-from snake_gait.joints import joint_names
+from snake_common.joints import joint_names
 from snake_sim.replay import bag
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

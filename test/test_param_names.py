@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Old names (snake_gait.renamed) are refused, each with an error that names the new one.
+Old names (snake_common.renamed) are refused, each with an error that names the new one.
 
 Every path: a joy config's keys (TeleopParams.from_dict), a ROS parameter given in a params
 file or with -p (parameter_overrides here; a real process for the file), an old CLI flag,
@@ -25,7 +25,7 @@ import gc
 from node_process import run_until
 import pytest
 
-from snake_gait.renamed import RENAMED, renamed_message
+from snake_common.renamed import RENAMED, renamed_message
 from snake_gait.teleop import TeleopParams
 
 
@@ -39,10 +39,10 @@ def _collect_garbage():
 def test_every_new_name_in_the_table_exists():
     # A table entry whose new name is not a parameter, key or flag any more would send the
     # user to a name that fails too.
+    from snake_common.fields import param_name, specs
     from snake_driver.calibration import JOINT_KEYS
     from snake_sim.cli.replay import build_parser as replay_parser
     from snake_sim.cli.sim import build_parser as sim_parser
-    from snake_gait.fields import param_name, specs
     from test_config_files import NODES
     flags = set(sim_parser()._option_string_actions) | set(replay_parser()._option_string_actions)
     names = {param_name(f) for classes in NODES.values() for c in classes
@@ -115,7 +115,7 @@ def test_an_old_cli_flag_is_a_usage_error_naming_the_new_one(capsys, argv, flag,
 
 def test_an_old_flag_after_double_dash_is_left_alone():
     import argparse
-    from snake_gait.cli_support import parse_args
+    from snake_common.cli_support import parse_args
     ap = argparse.ArgumentParser()
     ap.add_argument('rest', nargs='*')
     assert parse_args(ap, ['--', '--tail']).rest == ['--tail']

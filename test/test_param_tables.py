@@ -28,7 +28,7 @@ import pathlib
 
 import pytest
 
-from snake_gait.fields import dep, field, validate
+from snake_common.fields import dep, field, validate
 from snake_gait.params import GaitParams
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -66,7 +66,7 @@ def test_every_field_of_a_node_dataclass_carries_metadata(node):
     import dataclasses
     for cls in param_tables.NODES[node][0]:
         bare = [f.name for f in dataclasses.fields(cls) if 'spec' not in f.metadata]
-        assert bare == [], f'{cls.__name__}: declare {bare} with snake_gait.fields.field()'
+        assert bare == [], f'{cls.__name__}: declare {bare} with snake_common.fields.field()'
 
 
 def test_the_table_states_the_dependent_bounds():

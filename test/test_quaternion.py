@@ -18,7 +18,7 @@ import math
 
 import pytest
 
-from snake_gait import quaternion
+from snake_common import quaternion
 
 
 def test_yaw_of_a_turn_about_z():

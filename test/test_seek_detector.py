@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 import pytest
 
-from snake_gait.resources import config_path
+from snake_common.resources import config_path
 from snake_seek import detector
 from snake_seek.detector import (ColorParams, Detection, load_detector, NOT_FOUND,
                                  pixel_angles)

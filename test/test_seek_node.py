@@ -197,7 +197,7 @@ def test_a_command_from_another_node_takes_over(ros):
 def test_parameter_ranges_are_the_ones_seekparams_enforces(ros):
     # The descriptors' ranges (what `ros2 param describe` shows) come from SeekParams' field
     # metadata; past the top SeekParams refuses, and every default lies within its range.
-    from snake_gait.fields import specs
+    from snake_common.fields import specs
     node = ros.add(SeekNode(context=ros.context))
     for f, s in specs(SeekParams):
         low, high = s.low_value, s.high_value

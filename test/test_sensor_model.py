@@ -19,8 +19,8 @@ import math
 import numpy as np
 import pytest
 
+from snake_common import quaternion
 from snake_driver.actuation import ActuationChain
-from snake_gait import quaternion
 from snake_sim.physics.params import SimParams
 from snake_sim.physics.sensors import ABSENT_COVARIANCE, ImuModel
 from snake_sim.physics.sim import SnakeSim

@@ -25,8 +25,8 @@ from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 
+from snake_common.joints import joint_names
 from snake_gait.commands import JointCommandRejected, parse_joint_targets
-from snake_gait.joints import joint_names
 from snake_sim import sim_node
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim]

@@ -22,8 +22,8 @@ from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
+from snake_common.joints import joint_names
 from snake_gait.gait_node import GaitNode
-from snake_gait.joints import joint_names
 from snake_sim import sim_node
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim]

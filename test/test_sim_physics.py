@@ -27,7 +27,7 @@ import math
 import numpy as np
 import pytest
 
-from snake_gait import quaternion
+from snake_common import quaternion
 from snake_gait.params import GaitParams
 from snake_sim.evaluation.episode import run_episode
 from snake_sim.physics.params import SimParams
@@ -128,7 +128,7 @@ def test_same_inputs_same_trajectory_bit_for_bit():
 
 def test_joint_signs_follow_the_convention():
     # Positive yaw: the front (head) turns left of the segment behind; positive pitch:
-    # the front tips down (snake_gait.joints).
+    # the front tips down (snake_common.joints).
     with SnakeSim(SimParams(n_segments=3)) as sim:
         sim.set_joint_targets([0.4, 0.0], names=['joint_1_yaw', 'joint_2_yaw'])
         sim.set_joint_targets([0.3], names=['joint_1_pitch'])

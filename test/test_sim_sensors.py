@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pytest
 
-from snake_gait import quaternion
+from snake_common import quaternion
 from snake_sim.evaluation import metrics
 from snake_sim.physics import ground
 from snake_sim.physics.params import SimParams

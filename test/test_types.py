@@ -27,9 +27,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CORES = (
     'snake_gait.params', 'snake_gait.generator', 'snake_gait.serpenoid',
     'snake_gait.corrections', 'snake_gait.correction_modes', 'snake_gait.adaptive',
-    'snake_gait.joints', 'snake_gait.validation', 'snake_gait.quaternion',
-    'snake_gait.commands', 'snake_gait.correction_tables', 'snake_gait.resources',
-    'snake_gait.loop', 'snake_gait.registry', 'snake_gait.renamed', 'snake_gait.fields',
+    'snake_common.joints', 'snake_common.validation', 'snake_common.quaternion',
+    'snake_gait.commands', 'snake_gait.correction_tables', 'snake_common.resources',
+    'snake_gait.loop', 'snake_gait.registry', 'snake_common.renamed', 'snake_common.fields',
     'snake_sim.physics.sim', 'snake_sim.physics.sensors', 'snake_sim.physics.ground',
     'snake_sim.physics.scene', 'snake_sim.physics.params',
     'snake_driver.protocols', 'snake_driver.link', 'snake_driver.calibration',

@@ -20,9 +20,9 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from snake_common.joints import joint_names
 from snake_description import cli as urdf_cli
 from snake_description import urdf
-from snake_gait.joints import joint_names
 
 
 def parse(text):

@@ -34,12 +34,12 @@ import math
 import sys
 import typing
 
+from snake_common.validation import in_range
+from snake_common.validation import one_of
 from snake_gait.teleop import Command
 from snake_gait.teleop import GAITS
 from snake_gait.teleop import HEAD_CORRECTION_MODES
 from snake_gait.teleop import next_in_cycle
-from snake_gait.validation import in_range
-from snake_gait.validation import one_of
 
 # PyBullet's key codes and state bits (pybullet.B3G_*_ARROW, KEY_WAS_TRIGGERED, ...), kept
 # here so that the core needs no pybullet; test_keyboard.py checks them against pybullet.

@@ -29,7 +29,7 @@ import os
 import sys
 import time
 
-from snake_gait.cli_support import ArgumentParser, parse_args, run_main
+from snake_common.cli_support import ArgumentParser, parse_args, run_main
 from snake_sim.cli import sim as cli
 
 EPILOG = """\

@@ -42,9 +42,9 @@ import typing
 
 import numpy as np
 
+from snake_common.cli_support import ArgumentParser, make_dirs, number, run_main
+from snake_common.resources import source_revision
 from snake_gait.adaptive import load_table
-from snake_gait.cli_support import ArgumentParser, make_dirs, number, run_main
-from snake_gait.resources import source_revision
 from snake_sim.evaluation.episode import settle_time
 from snake_sim.tuning.tune import thesis_gait
 

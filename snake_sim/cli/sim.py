@@ -28,8 +28,8 @@ import os
 import sys
 import time
 
-from snake_gait.cli_support import ArgumentParser, finite, in_degrees, make_dirs, parse_args
-from snake_gait.cli_support import positive, run_main
+from snake_common.cli_support import ArgumentParser, finite, in_degrees, make_dirs, parse_args
+from snake_common.cli_support import positive, run_main
 from snake_sim.physics.params import ACTUATIONS
 
 EPILOG = """\
@@ -45,7 +45,7 @@ outputs (in --out; with --compare one folder per run plus compare/):
 """
 
 
-_positive = positive   # the shared argument types (snake_gait.cli_support)
+_positive = positive   # the shared argument types (snake_common.cli_support)
 _finite = finite
 
 

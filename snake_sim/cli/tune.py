@@ -46,10 +46,10 @@ import time
 
 import numpy as np
 
+from snake_common.cli_support import ArgumentParser, finite, in_degrees, make_dirs, number
+from snake_common.cli_support import run_main
 from snake_gait import serpenoid
 from snake_gait.adaptive import CorrectionTable, TABLE_NAME
-from snake_gait.cli_support import ArgumentParser, finite, in_degrees, make_dirs, number
-from snake_gait.cli_support import run_main
 from snake_gait.correction_tables import read_table
 from snake_gait.params import GaitParams
 from snake_sim.tuning import tune

@@ -38,12 +38,12 @@ import typing
 
 import numpy as np
 
-from snake_gait import quaternion
+from snake_common import quaternion
+from snake_common.validation import in_range
 from snake_gait.corrections import HeadSensors
 from snake_gait.generator import GaitGenerator
 from snake_gait.loop import GaitLoop
 from snake_gait.node_settings import GaitNodeSettings
-from snake_gait.validation import in_range
 from snake_sim.evaluation.metrics import compute_metrics
 from snake_sim.physics.actuation import make_actuation
 from snake_sim.physics.params import SimParams

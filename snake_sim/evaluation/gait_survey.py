@@ -36,8 +36,8 @@ import typing
 
 import numpy as np
 
+from snake_common.cli_support import ArgumentParser
 from snake_description.urdf import HORN_MASS_KG
-from snake_gait.cli_support import ArgumentParser
 from snake_gait.gaits import gait_names
 from snake_gait.params import GaitParams
 from snake_sim.evaluation.episode import run_episode

@@ -41,9 +41,9 @@ import subprocess
 import sys
 import time
 
+from snake_common.resources import config_path
+from snake_common.validation import in_range, one_of
 from snake_gait.params import GaitParams
-from snake_gait.resources import config_path
-from snake_gait.validation import in_range, one_of
 from snake_sim.physics.params import profile_path, SimParams
 import yaml
 

@@ -49,7 +49,7 @@ import typing
 
 import numpy as np
 
-from snake_gait.validation import in_range, one_of
+from snake_common.validation import in_range, one_of
 from snake_seek.behaviour import SeekBehaviour, SeekParams, STATES
 # snake_sim.physics.seek_scene (pybullet) is imported where it is used: snake-sim's parser imports
 # this module for its options, and pybullet's import prints a banner.
@@ -187,7 +187,7 @@ def run_seek(task, *, video=False, progress=None):
     video: keep the annotated head-camera frames; progress: callable(fraction, sim_time_s,
     wall_time_s) as run_episode takes it.
     """
-    from snake_gait.resources import resolve
+    from snake_common.resources import resolve
     from snake_seek.detector import load_detector
     from snake_sim.evaluation.episode import run_episode
     detector = load_detector(resolve(task.detector_config, 'seek/red_can.yaml'))

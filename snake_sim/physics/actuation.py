@@ -226,7 +226,7 @@ def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s
     packaged calibration for the seed robot (driver_node's default) unless
     calibration_file names one; step_s: the physics step (s).
     """
-    from snake_gait.validation import one_of
+    from snake_common.validation import one_of
     one_of('actuation', name, ACTUATIONS)
     if name == 'ideal':
         return ActuationChain(len(joint_names), extrapolation_s)

@@ -18,15 +18,15 @@ Simulation parameters: one flat frozen dataclass, validated on construction.
 The field names are also the sim_node's parameter names and the keys of config/sim.yaml,
 so one name means one thing everywhere (docs/simulation.md lists them with their units).
 SimNodeSettings holds sim_node's own settings. Each field is declared once, in its field
-metadata (snake_gait.fields): validation, descriptors and the docs table come from it.
+metadata (snake_common.fields): validation, descriptors and the docs table come from it.
 """
 
 import dataclasses
 import math
 import typing
 
-from snake_gait.fields import dep, field, ref, validate
-from snake_gait.validation import one_of
+from snake_common.fields import dep, field, ref, validate
+from snake_common.validation import one_of
 from snake_sim.physics.servo_model import PROFILES as SERVO_PROFILES
 
 GROUND_MODELS = ('wheels', 'isotropic')
@@ -154,7 +154,7 @@ class SimParams:
                                 ref('camera_near_m', 1e-4), 1e4, low_open=True, read_only=True)
 
     def __post_init__(self) -> None:
-        validate(self)   # every field's type and range, from its metadata (snake_gait.fields)
+        validate(self)   # every field's type and range, from its metadata (snake_common.fields)
         objects = self.objects
         if isinstance(objects, str):
             objects = tuple(o for o in objects.replace('+', ',').split(',') if o.strip())
@@ -204,7 +204,7 @@ class SimParams:
 
 
 # sim_node's own settings: here, beside SimParams, so that the field metadata of every sim_node
-# parameter is in one file without rclpy (snake_gait.fields; tools/param_tables.py).
+# parameter is in one file without rclpy (snake_common.fields; tools/param_tables.py).
 @dataclasses.dataclass(frozen=True)
 class SimNodeSettings:
     """sim_node's settings that are not SimParams fields: scene, time, outputs, report."""
@@ -271,7 +271,7 @@ class SimNodeSettings:
 
 def profile_path(name: str) -> str:
     """Return the path of config/profiles/<name>.yaml (FileNotFoundError if missing)."""
-    from snake_gait.resources import config_path
+    from snake_common.resources import config_path
     return config_path(f'profiles/{name}.yaml')
 
 

@@ -33,8 +33,8 @@ import typing
 
 import numpy as np
 
+from snake_common.validation import in_range
 from snake_description.urdf import camera_offset
-from snake_gait.validation import in_range
 from snake_sim.physics.bullet import pybullet
 
 CAN_DIAMETER_M = 0.066      # the thesis's drink can
@@ -233,7 +233,7 @@ def build_seek_scene(client, layout):
 
 def camera_position(sim):
     """Return the head camera's position in the world, m, and its rotation (3x3)."""
-    from snake_gait.quaternion import matrix
+    from snake_common.quaternion import matrix
     p = sim.params
     r = matrix(sim.head_quaternion)
     cx, cz = camera_offset(p.segment_length_m, p.segment_height_m)

@@ -16,7 +16,7 @@
 SnakeSim: the PyBullet model of the snake, stepped at a fixed rate (no rclpy).
 
     sim = SnakeSim(SimParams(), client=None)     # None: a private DIRECT client
-    sim.set_joint_targets(positions)             # rad, in snake_gait.joints order
+    sim.set_joint_targets(positions)             # rad, in snake_common.joints order
     sim.step()                                   # one physics step of params.dt_s
     sim.head_yaw, sim.joint_positions, sim.imu(), sim.render_camera(), ...
 
@@ -37,9 +37,9 @@ import typing
 import numpy as np
 import numpy.typing as npt
 
+from snake_common import quaternion
+from snake_common.joints import joint_names
 from snake_description.urdf import build_urdf, camera_offset, segment_link
-from snake_gait import quaternion
-from snake_gait.joints import joint_names
 from snake_sim.physics import ground
 from snake_sim.physics import scene
 from snake_sim.physics.bullet import bullet_client, pybullet

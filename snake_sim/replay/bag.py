@@ -27,7 +27,7 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
-from snake_gait import quaternion
+from snake_common import quaternion
 from snake_sim.physics.sim import camera_intrinsics
 
 STATE_RATE_HZ = 50.0      # joint_states, odom, tf, gait/state, joint_commands

@@ -46,6 +46,7 @@ import typing
 
 import numpy as np
 
+from snake_common.validation import in_range
 from snake_driver.actuation import ActuationChain
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_gait_command
@@ -57,7 +58,6 @@ from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.teleop import next_in_cycle
 from snake_gait.teleop import Teleop
 from snake_gait.teleop import TeleopParams
-from snake_gait.validation import in_range
 
 KINDS = ('joy', 'gait_command', 'joint_commands')
 PRIORITY = ('joint_commands', 'gait_command', 'joy')     # when a bag has several
@@ -280,8 +280,8 @@ def load_teleop_params(name_or_path):
     The YAML is a ROS 2 parameter file (the teleop_node section, or the only section with
     ros__parameters). Raises ValueError naming the file and what is wrong.
     """
+    from snake_common.resources import config_path
     import yaml
-    from snake_gait.resources import config_path
     if name_or_path in JOY_CONFIGS:
         path = config_path(f'teleop/{name_or_path}.yaml')
     else:
@@ -714,7 +714,7 @@ def run_replay(recording, gait_params, sim_params, *, teleop_params=None,
         driver = GaitCommandDriver(recording, gait_params, stats, start_offset_s,
                                    command_timeout_s)
     elif recording.kind == 'joint_commands':
-        from snake_gait.joints import joint_names
+        from snake_common.joints import joint_names
         driver = JointCommandDriver(recording, joint_names(sim_params.n_segments), stats,
                                     start_offset_s, extrapolation_s)
         settings = {'extrapolation_s': extrapolation_s, 'tail_s': tail_s}

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from snake_gait.validation import in_range
+from snake_common.validation import in_range
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,7 +56,7 @@ class QuasiStaticSnake:
     """
     The body's pose from prescribed joint angles: step(yaw_angles, yaw_rates, dt).
 
-    Joint angles follow snake_gait.joints' convention (front relative to rear), so link
+    Joint angles follow snake_common.joints' convention (front relative to rear), so link
     k + 1's yaw is theta_k - phi_k. The head is link 1; pose is its centre and yaw.
     """
 

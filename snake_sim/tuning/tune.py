@@ -349,7 +349,7 @@ class TunerSettings:
     pipeline: bool = False
 
     def __post_init__(self):
-        from snake_gait.validation import in_range
+        from snake_common.validation import in_range
         for name in ('max_runs', 'harmonic_max_runs'):
             v = getattr(self, name)
             if not isinstance(v, int) or not 1 <= v <= 500:
@@ -542,7 +542,7 @@ def provenance(argv=None):
             versions[pkg] = importlib.metadata.version(pkg)
         except importlib.metadata.PackageNotFoundError:
             versions[pkg] = None
-    from snake_gait.resources import source_revision
+    from snake_common.resources import source_revision
     rev = source_revision()
     argv = sys.argv[1:] if argv is None else argv
     return {'command': ' '.join(['snake-tune'] + [str(a) for a in argv]),

@@ -27,11 +27,11 @@ import time
 
 from emulators import make_emulator, PtyPort, wait_for
 import pytest
+from snake_common.joints import joint_names
 from snake_driver.calibration import default_calibration_path, load_calibration
 from snake_driver.cli import main as servo_main
 from snake_driver.link import LinkConfig, ServoLink
 from snake_driver.protocols import make_protocol, PROTOCOLS
-from snake_gait.joints import joint_names
 import wire
 
 MIN_US, MAX_US = 1000.0, 2000.0     # narrower than the seed robot's, so that clamping bites

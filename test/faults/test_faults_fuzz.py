@@ -40,9 +40,9 @@ from node_probe import all_finite, counting, Feeder, record, Watch  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import Imu, JointState, Joy  # noqa: E402
+from snake_common.joints import joint_names  # noqa: E402
 from snake_driver.driver_node import DriverNode  # noqa: E402
 from snake_gait.gait_node import GaitNode  # noqa: E402
-from snake_gait.joints import joint_names  # noqa: E402
 from snake_gait.teleop_node import TeleopNode  # noqa: E402
 from snake_sim.sim_node import SimNode  # noqa: E402
 from test_faults_driver_wire import calibration  # noqa: E402

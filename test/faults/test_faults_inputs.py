@@ -30,13 +30,13 @@ import sys
 import time
 
 import pytest
+from snake_common.joints import joint_names
 from snake_description.cli import main as urdf_main
 from snake_driver.calibration import CalibrationError, parse_calibration
 from snake_driver.cli import main as servo_main
 from snake_gait.commands import JointCommandRejected, MAX_MESSAGE_NAMES
 from snake_gait.commands import parse_gait_command, parse_joint_targets, twist_to_command
 from snake_gait.demo import main as demo_main
-from snake_gait.joints import joint_names
 from snake_gait.params import GaitParams
 from snake_sim.cli.replay import main as replay_main
 from snake_sim.cli.results import main as results_main

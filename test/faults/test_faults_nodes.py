@@ -31,9 +31,9 @@ from geometry_msgs.msg import Twist  # noqa: E402, I100
 from node_probe import all_finite, counting, Feeder, Watch  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState, Joy  # noqa: E402
+from snake_common.joints import joint_names  # noqa: E402
 from snake_driver.driver_node import ConfigError, DriverNode  # noqa: E402
 from snake_gait.gait_node import GaitNode  # noqa: E402
-from snake_gait.joints import joint_names  # noqa: E402
 from snake_gait.params import GaitParams  # noqa: E402
 from snake_gait.teleop_node import TeleopNode  # noqa: E402
 from snake_sim.sim_node import SimNode  # noqa: E402

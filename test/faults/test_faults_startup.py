@@ -105,7 +105,7 @@ def test_snake_sim_usage_errors_exit_2_and_negative_numbers_are_values(argv, cod
 
 def test_negative_values_are_taken_as_values():
     import argparse
-    from snake_gait.cli_support import joined_values
+    from snake_common.cli_support import joined_values
     ap = argparse.ArgumentParser()
     ap.add_argument('--omega', type=float)
     ap.add_argument('--quiet', action='store_true')

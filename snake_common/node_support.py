@@ -39,8 +39,8 @@ import rclpy.utilities
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_node_name import validate_node_name
 from rclpy.validate_topic_name import validate_topic_name
-from snake_gait.fields import describe, param_name, specs
-from snake_gait.renamed import RENAMED, renamed_message
+from snake_common.fields import describe, param_name, specs
+from snake_common.renamed import RENAMED, renamed_message
 import yaml
 
 RCLError = _rclpy.RCLError
@@ -53,7 +53,7 @@ SHARED_PARAMETERS = ('n_segments',)
 
 def field_descriptor(name, spec, value, dynamic_typing=False):
     """
-    Return the ParameterDescriptor of a dataclass field from its metadata (snake_gait.fields).
+    Return the ParameterDescriptor of a dataclass field from its metadata (snake_common.fields).
 
     The description carries the unit, the dependent bound and the note; the range is the
     static one (a dependent end at its widest), set only where both ends are numbers.
@@ -77,7 +77,7 @@ class FieldParameters:
     A node's parameters declared from parameter dataclasses.
 
     declare(cls) declares every field of cls that carries metadata, with its descriptor. An
-    old name (snake_gait.renamed) given in a params file or with -p is refused: declare
+    old name (snake_common.renamed) given in a params file or with -p is refused: declare
     raises ValueError naming the new one (run_node prints it as the one fatal line).
     """
 

@@ -23,8 +23,8 @@ it is read-only and its choices in one line::
 
 From that metadata come the validation (validate(), called by __post_init__; the errors
 name the field, the value and the allowed range), the ROS ParameterDescriptors
-(snake_gait.node_support.declare_fields), the README and docs tables
-(tools/param_tables.py). Old names are no field's business: snake_gait.renamed.
+(snake_common.node_support.declare_fields), the README and docs tables
+(tools/param_tables.py). Old names are no field's business: snake_common.renamed.
 
 A range end is a number or a dep(): a bound that depends on other fields (kn <= n_segments
 / 2, alpha <= joint_limit_rad). A dep carries the widest value it can take, which is the
@@ -39,7 +39,7 @@ import math
 import re
 import typing
 
-from snake_gait.validation import finite, one_of, OutOfRange, range_text
+from snake_common.validation import finite, one_of, OutOfRange, range_text
 
 _IDENT = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
 

@@ -27,8 +27,8 @@ import math
 import os
 import sys
 
-from snake_gait.renamed import renamed_message
-from snake_gait.validation import OutOfRange, range_text
+from snake_common.renamed import renamed_message
+from snake_common.validation import OutOfRange, range_text
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -81,7 +81,7 @@ def from_field(cls, name):
     """
     Return add_argument keywords for the dataclass field name of cls: default, type, choices.
 
-    The default, the range and the choices are the field's (snake_gait.fields metadata), so
+    The default, the range and the choices are the field's (snake_common.fields metadata), so
     a command line and the node that has the same setting cannot disagree.
     """
     f = cls.__dataclass_fields__[name]
@@ -117,7 +117,7 @@ def parse_args(parser, argv):
     """
     Return parser.parse_args of argv (sys.argv[1:] if None); an old flag is an error.
 
-    An old flag (snake_gait.renamed; `--alpha`, `--alpha=41`) that the parser does not have
+    An old flag (snake_common.renamed; `--alpha`, `--alpha=41`) that the parser does not have
     exits with argparse's one-line error naming the new one. Arguments after `--` are not
     looked at.
     """

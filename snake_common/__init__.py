@@ -1,0 +1,21 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What every snake_robot package shares: the common package beneath gait, sim, driver and seek.
+
+Parameters as field metadata (fields), validation, node and CLI support, packaged files
+(resources), the callback guard, quaternions, joint names, /diagnostics and the old names
+(renamed). Pure but for node_support and diagnostics (rclpy and the messages).
+"""
