@@ -98,7 +98,8 @@ def find_cycle(graph):
 
 
 def test_the_packages_are_found():
-    assert {'snake_description', 'snake_driver', 'snake_gait', 'snake_sim'} <= set(PACKAGES)
+    assert {'snake_common', 'snake_description', 'snake_driver', 'snake_gait', 'snake_seek',
+            'snake_sim'} <= set(PACKAGES)
     graph = import_graph()
     assert 'snake_sim.physics.sim' in graph
     assert 'snake_gait.adaptive' in graph['snake_gait.correction_modes']
@@ -125,7 +126,7 @@ def test_snake_sim_is_grouped_by_concern():
 def test_the_description_and_the_cores_need_no_simulator():
     graph = import_graph()
     for m in graph:
-        if m.startswith(('snake_description', 'snake_gait', 'snake_driver')):
+        if m.startswith(('snake_common', 'snake_description', 'snake_gait', 'snake_driver')):
             assert not any(n.startswith('snake_sim') for n in graph[m]), (m, graph[m])
     # and at run time: the launch helpers import neither pybullet nor snake_sim
     code = ('import sys; import snake_description.launch_support, snake_description.urdf; '
@@ -164,3 +165,25 @@ def test_the_parameters_know_the_names_without_the_strategies():
     assert registry.correction_modes() == tuple(correction_modes._MODES)
     # the seek behaviour needs one limit of the gait, not its maths
     assert not _imported_by('snake_seek.behaviour') & {'numpy', 'yaml', 'snake_gait.params'}
+
+
+# The arrows of docs/style.md's picture ("The layout"): package -> the packages it may import.
+ALLOWED = {
+    'snake_common': set(),
+    'snake_gait': {'snake_common'},
+    'snake_description': {'snake_common'},
+    'snake_driver': {'snake_common', 'snake_gait'},
+    'snake_seek': {'snake_common', 'snake_gait'},
+    'snake_sim': {'snake_common', 'snake_gait', 'snake_description', 'snake_seek'},
+}
+
+
+def test_the_packages_import_only_along_the_arrows_of_the_picture():
+    graph = import_graph()
+    found = {}
+    for m, deps in graph.items():
+        a = m.split('.')[0]
+        found.setdefault(a, set()).update(d.split('.')[0] for d in deps)
+    for package, uses in found.items():
+        assert uses - {package} <= ALLOWED[package], (package, sorted(uses - {package}))
+    assert set(found) == set(ALLOWED)
