@@ -69,7 +69,7 @@ class DriverNode(LifecycleNode):
         self._active = False
         self._config_error = ''
         self._entities = []
-        # Declared from the dataclass's field metadata (snake_common.fields), old names too.
+        # Declared from the dataclass's field metadata (snake_common.fields).
         self._fields = FieldParameters(self)
         try:
             self._fields.declare(DriverSettings)

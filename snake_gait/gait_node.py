@@ -59,7 +59,7 @@ class GaitNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('gait_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_common.fields), old names too.
+        # Declared from the dataclasses' field metadata (snake_common.fields).
         self._fields = FieldParameters(self)
         # Dynamic typing: a bare `head_correction:=off` arrives as YAML false.
         self._fields.declare(GaitParams, dynamic_typing=('head_correction',))

@@ -54,7 +54,7 @@ class TeleopNode(Node):
     def __init__(self, **kwargs):
         """Declare parameters, validate them (ValueError names the bad one), wire topics."""
         super().__init__('teleop_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_common.fields), old names too.
+        # Declared from the dataclasses' field metadata (snake_common.fields).
         self._fields = FieldParameters(self)
         self._fields.declare(TeleopParams)
         self._fields.declare(TeleopNodeSettings)
@@ -66,7 +66,8 @@ class TeleopNode(Node):
         self._pending = {}
         self._queued = {}
 
-        gait_node = check_node('gait_node', self.get_parameter('gait_node').value)
+        self._settings = TeleopNodeSettings(**self._fields.values(TeleopNodeSettings))
+        gait_node = check_node('gait_node', self._settings.gait_node)
         self._gait_node_name = gait_node
         self._param_client = AsyncParameterClient(self, gait_node)
         self._publisher = self.create_publisher(JointState, 'gait/command', 10)
@@ -85,16 +86,19 @@ class TeleopNode(Node):
 
     # -- parameters -------------------------------------------------------------------------
 
-    def _candidate(self, values):
-        values = self._fields.values(TeleopParams, values)
+    def _candidate(self, given):
+        values = self._fields.values(TeleopParams, given)
         # alpha_initial_rad only matters at start-up: a live change of the alpha limits must
         # not be refused because of it.
         values['alpha_initial_rad'] = min(
             max(values['alpha_initial_rad'], values['alpha_min_rad']),
             max(values['alpha_min_rad'], values['alpha_max_rad']))
-        return TeleopParams.from_dict(values)
+        settings = TeleopNodeSettings(**self._fields.values(TeleopNodeSettings, given))
+        check_node('gait_node', settings.gait_node)
+        return TeleopParams.from_dict(values), settings
 
-    def _apply_parameters(self, params, names):
+    def _apply_parameters(self, built, names):
+        params, self._settings = built
         if names & set(_PARAM_NAMES):
             self._core.set_params(params)
 

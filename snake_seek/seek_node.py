@@ -81,7 +81,7 @@ class SeekNode(Node):
         self._fields.declare(SeekParams)
         self._fields.declare(SeekNodeSettings)
         self._core = SeekBehaviour(self._seek_params({}))
-        self._timeout_s = self.get_parameter('target_timeout_s').value
+        self._settings = SeekNodeSettings(**self._fields.values(SeekNodeSettings))
         self._pending = None          # the newest target since the last tick
         self._last_point_s = None     # node-clock arrival of the last good point
         self._last_cmd = None
@@ -103,13 +103,13 @@ class SeekNode(Node):
         self.create_subscription(PointStamped, 'target', guard.wrap(self._on_target, 'target'),
                                  10)
         self.create_service(SetBool, 'seek/enable', guard.wrap(self._on_enable, 'seek/enable'))
-        self._timer = self.create_timer(1.0 / self.get_parameter('rate_hz').value,
+        self._timer = self.create_timer(1.0 / self._settings.rate_hz,
                                         guard.wrap(self._tick, 'tick'))
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._diag_timer = self.create_timer(
-            1.0 / self.get_parameter('diagnostics_rate_hz').value,
+            1.0 / self._settings.diagnostics_rate_hz,
             guard.wrap(self._publish_diagnostics, 'diagnostics'), clock=self._wall)
-        if self.get_parameter('enabled').value:
+        if self._settings.enabled:
             self._core.enable(self._now_s())
         self._publish_state()
         p = self._core.params
@@ -126,16 +126,16 @@ class SeekNode(Node):
         return SeekParams(**values)
 
     def _check_settings(self, values):
-        SeekNodeSettings(**self._fields.values(SeekNodeSettings, values))
-        return SeekParams(**self._fields.values(SeekParams, values))
+        return (SeekParams(**self._fields.values(SeekParams, values)),
+                SeekNodeSettings(**self._fields.values(SeekNodeSettings, values)))
 
-    def _apply_parameters(self, params, names):
+    def _apply_parameters(self, built, names):
+        params, settings = built
         if names & {f.name for f in dataclasses.fields(SeekParams)}:
             self._core.set_params(params)
-        if 'target_timeout_s' in names:
-            self._timeout_s = self.get_parameter('target_timeout_s').value
+        self._settings = settings
         if 'enabled' in names:
-            self._set_enabled(self.get_parameter('enabled').value)
+            self._set_enabled(self._settings.enabled)
 
     def _set_enabled(self, enabled):
         if enabled == self._core.enabled:
@@ -176,7 +176,8 @@ class SeekNode(Node):
         # An unstamped point (stamp 0) is taken as new on arrival.
         age = 0.0 if stamp.sec == 0 and stamp.nanosec == 0 else (
             now_s - (stamp.sec + stamp.nanosec * 1e-9))
-        got = point_detection(msg.point.x, msg.point.y, msg.point.z, age, self._timeout_s)
+        got = point_detection(msg.point.x, msg.point.y, msg.point.z, age,
+                              self._settings.target_timeout_s)
         if isinstance(got, str):
             if 'finite' in got or 'zero' in got:
                 self.get_logger().warning(got, throttle_duration_sec=WARN_THROTTLE_S)
@@ -197,7 +198,7 @@ class SeekNode(Node):
     def _on_gait_command(self, msg):
         if not self._core.enabled or self._own_key(msg) in self._sent:
             return
-        if not self.get_parameter('yield_to_others').value:
+        if not self._settings.yield_to_others:
             return
         self.get_logger().warning(
             "another node sent gait/command (teleop's deadman?): seek disabled, the other "

@@ -85,13 +85,14 @@ class TargetNode(Node):
         """Declare parameters, build the detector (ValueError names a bad one), wire topics."""
         super().__init__('target_node', **kwargs)
         # Declared from the field metadata (snake_seek.node_settings, snake_common.fields).
-        fields = FieldParameters(self)
-        fields.declare(TargetNodeSettings)
-        ParameterFlow(self, fields, lambda values: TargetNodeSettings(
-            **fields.values(TargetNodeSettings, values)), lambda _settings, _names: None)
+        self._fields = FieldParameters(self)
+        self._fields.declare(TargetNodeSettings)
+        self._settings = TargetNodeSettings(**self._fields.values(TargetNodeSettings))
+        # publish_debug_image is live: the settings object follows an accepted set.
+        ParameterFlow(self, self._fields, lambda values: TargetNodeSettings(
+            **self._fields.values(TargetNodeSettings, values)), self._apply_settings)
         self._outputs = OutputCheck(self)
-        kind = self.get_parameter('kind').value
-        config = self.get_parameter('detector_config').value
+        kind, config = self._settings.kind, self._settings.detector_config
         try:
             self.detector = make_target_detector(kind, config)
         except RuntimeError as e:      # aruco on an OpenCV without it
@@ -119,7 +120,7 @@ class TargetNode(Node):
                                  qos_profile_sensor_data)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._diag_timer = self.create_timer(
-            1.0 / self.get_parameter('diagnostics_rate_hz').value,
+            1.0 / self._settings.diagnostics_rate_hz,
             guard.wrap(self._publish_diagnostics, 'diagnostics'), clock=self._wall)
         self.get_logger().info(
             f'target_node: {self.detector.kind} target'
@@ -128,6 +129,9 @@ class TargetNode(Node):
             f'{self.resolve_topic_name("target")}')
 
     # -- callbacks --------------------------------------------------------------------------
+
+    def _apply_settings(self, settings, _names):
+        self._settings = settings
 
     def _on_camera_info(self, msg):
         try:
@@ -196,7 +200,7 @@ class TargetNode(Node):
                 float(v) for v in detection.point_optical_m())
             if self._outputs.finite('target', 'xyz', (out.point.x, out.point.y, out.point.z)):
                 self._pub_target.publish(out)
-        if (self.get_parameter('publish_debug_image').value
+        if (self._settings.publish_debug_image
                 and self._pub_debug.get_subscription_count() > 0):
             self._publish_debug(msg.header, draw_detection(image, detection), bgr)
 

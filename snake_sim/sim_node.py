@@ -87,7 +87,7 @@ class SimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_common.fields), old names too.
+        # Declared from the dataclasses' field metadata (snake_common.fields).
         self._fields = FieldParameters(self)
         self._fields.declare(SimParams, skip=('objects',))   # the scene parameter sets it
         self._fields.declare(SimNodeSettings)
