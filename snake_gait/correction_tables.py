@@ -22,6 +22,7 @@ default) and every config/head_correction_tables/*.yaml, from the installed shar
 first, then the source tree. find_table picks the first whose n_segments and beta match.
 """
 
+import copy
 import math
 import os
 import typing
@@ -56,22 +57,22 @@ def packaged_tables() -> list[str]:
 
 def read_table(path: str) -> dict[str, typing.Any]:
     """
-    Return the contents of the correction-table file at path (a mapping; do not change it).
+    Return the contents of the correction-table file at path (a mapping of its own).
 
-    The one reader of the table YAML (the tuned mode's CorrectionTable.load and table_meta
-    use it), cached by path and modification time. Raises OSError for an unreadable file,
-    yaml.YAMLError for one that is not YAML, ValueError for one that is not a mapping.
+    The one reader of the table YAML (the tuned mode's CorrectionTable.load, table_meta and
+    snake-tune use it), cached by path and modification time; each caller gets a copy.
+    Raises OSError for an unreadable file, yaml.YAMLError for one that is not YAML,
+    ValueError for one that is not a mapping.
     """
     stamp = os.stat(path).st_mtime_ns
     hit = _READ.get(path)
-    if hit is not None and hit[0] == stamp:
-        return hit[1]
-    with open(path) as f:
-        data = yaml.safe_load(f)
-    if not isinstance(data, dict):
-        raise ValueError(f'{path}: not a correction table (expected a mapping)')
-    _READ[path] = (stamp, data)
-    return data
+    if hit is None or hit[0] != stamp:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+        if not isinstance(data, dict):
+            raise ValueError(f'{path}: not a correction table (expected a mapping)')
+        hit = _READ[path] = (stamp, data)
+    return copy.deepcopy(hit[1])
 
 
 def table_meta(path: str) -> dict[str, typing.Any]:

@@ -413,8 +413,7 @@ def table_tuner(data):
 
 def evaluate_table(args, path, argv=None):
     """Re-measure every cell's (g, h) with the current code; store the per-cell metrics."""
-    with open(path) as f:
-        data = yaml.safe_load(f)
+    data = read_table(path)
     recorded = table_tuner(data)
     args.cycles = float(recorded.get('cycles', args.cycles))
     args.pipeline = bool(recorded.get('pipeline', False))
@@ -549,19 +548,20 @@ def _run(ap, args, argv, gait, out):
         return 0
     if args.backend != 'pybullet':
         ap.error('--table, --third and --turning tune on the pybullet backend')
-    data: dict = {}
+    data: dict | None = None      # None: a new table (--table); else the one in out
     if not args.table:
         try:
             data = read_table(out)
             CorrectionTable.load(out)
         except (OSError, ValueError) as e:
             ap.error(f'{out}: {e}')
+        assert data is not None          # read, or ap.error exited
         if int(data.get('n_segments', args.n_segments)) != args.n_segments:
             ap.error(f'{out} is for n_segments {data["n_segments"]}: pass --n-segments '
                      f'{data["n_segments"]}')
         args.kn = float(data.get('kn', args.kn))
     try:
-        for a in grid_alphas(args) if args.table else data['alpha_rad']:
+        for a in grid_alphas(args) if data is None else data['alpha_rad']:
             gait_for(args, alpha=a)
             if args.turning:
                 GaitParams(n_segments=args.n_segments, kn=args.kn, alpha=a,
