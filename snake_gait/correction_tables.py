@@ -61,14 +61,28 @@ def read_table(path: str) -> dict[str, typing.Any]:
 
     The one reader of the table YAML (the tuned mode's CorrectionTable.load, table_meta and
     snake-tune use it), cached by path and modification time; each caller gets a copy.
-    Raises OSError for an unreadable file, yaml.YAMLError for one that is not YAML,
-    ValueError for one that is not a mapping.
+    Raises ValueError naming the file for one that cannot be read (a directory, not there),
+    is not UTF-8 text, is not YAML (with the line) or is not a mapping.
     """
-    stamp = os.stat(path).st_mtime_ns
-    hit = _READ.get(path)
+    try:
+        stamp = os.stat(path).st_mtime_ns
+        hit = _READ.get(path)
+        if hit is None or hit[0] != stamp:
+            with open(path, encoding='utf-8') as f:
+                data = yaml.safe_load(f)
+        else:
+            data = hit[1]
+    except OSError as e:
+        raise ValueError(f'{path}: cannot read the correction table ({e.strerror or e})'
+                         ) from None
+    except UnicodeDecodeError:
+        raise ValueError(f'{path}: not a correction table (not a UTF-8 text file)') from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        raise ValueError(f'{path}: correction table YAML error{where}: '
+                         f'{getattr(e, "problem", None) or e}') from None
     if hit is None or hit[0] != stamp:
-        with open(path) as f:
-            data = yaml.safe_load(f)
         if not isinstance(data, dict):
             raise ValueError(f'{path}: not a correction table (expected a mapping)')
         hit = _READ[path] = (stamp, data)
