@@ -47,9 +47,12 @@ def make_sim(ros, port, protocol, **overrides):
 
 
 def make_driver(ros, port, protocol, **overrides):
+    # The board answers from a thread of this process, which also steps the physics: on a
+    # loaded 2-core machine a reply can take longer than the default 0.1 s (as in
+    # test/ros/test_robot_launch.py), a slow USB adapter's patience.
     params = {'port': str(port), 'protocol': protocol, 'reconnect.min_backoff_s': 0.02,
               'reconnect.max_backoff_s': 0.1, 'diagnostics_rate_hz': 10.0,
-              'shutdown_timeout_s': 2.0}
+              'shutdown_timeout_s': 2.0, 'reply_timeout_s': 0.5, 'query_rate_hz': 2.0}
     params.update(overrides)
     return ros.add(DriverNode(context=ros.context,
                               parameter_overrides=[Parameter(k, value=v)
@@ -61,13 +64,14 @@ def position(msgs, name):
     return msg.position[list(msg.name).index(name)]
 
 
-@pytest.mark.parametrize('protocol', ['ssc32', 'lx16a'])
+@pytest.mark.parametrize('protocol', ['ssc32', 'maestro', 'lsc', 'lx16a'])
 def test_the_driver_moves_the_simulated_snake_through_the_serial_line(ros, tmp_path, protocol):
     port = tmp_path / 'ttySIM'
-    make_sim(ros, port, protocol)
+    baud = 9600 if protocol == 'lsc' else 115200     # as the boards ship
+    make_sim(ros, port, protocol, serial_baud=baud)
     sim_states = ros.listen(JointState, 'sim/joint_states')
     diags = ros.listen(DiagnosticArray, 'diagnostics')
-    make_driver(ros, port, protocol)
+    make_driver(ros, port, protocol, baud=baud)
 
     def link_up():
         return any(s.name.startswith('driver_node') and s.message == 'link up'
@@ -84,8 +88,10 @@ def test_the_driver_moves_the_simulated_snake_through_the_serial_line(ros, tmp_p
         return (sim_states and abs(position(sim_states, 'joint_1_yaw') - 0.3) < 0.02
                 and abs(position(sim_states, 'joint_4_yaw') + 0.2) < 0.02)
     # The driver eases at its speed limit, the board moves, the servo model follows.
-    assert ros.spin_until(followed, 10.0), [
-        (n, round(position(sim_states, n), 4)) for n in ('joint_1_yaw', 'joint_4_yaw')]
+    assert ros.spin_until(followed, 10.0), (
+        [(n, round(position(sim_states, n), 4)) for n in ('joint_1_yaw', 'joint_4_yaw')],
+        len(sim_states), [(s.name, s.message, {kv.key: kv.value for kv in s.values})
+                          for s in diags[-1].status])
     # Not commanded: it comes back to neutral (its neighbours' moves push it within its
     # play and deadband while they move).
     assert ros.spin_until(lambda: abs(position(sim_states, 'joint_2_yaw')) < 0.01, 5.0)

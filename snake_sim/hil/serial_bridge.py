@@ -27,6 +27,8 @@ jumps back, and reads the targets at the wall instant of its sim time), and the 
 (position read-back, version, heartbeat, battery) are written back. The driver's bytes
 therefore meet the same board model, line time and move interpolation as on the robot;
 the servos follow the board's output pulses through the calibration (pulse -> angle).
+A reply is written when the board would have sent its last byte (the command's line time,
+then the reply's).
 Bytes that arrive in one read share its time: a pty delivers what the driver wrote since
 the last read at once (the line time the board adds spreads them again, 10 bits a byte at
 its baud rate).
@@ -39,6 +41,8 @@ import tty
 import typing
 
 from snake_driver.boards import SimulatedBoard
+
+MAX_REPLY_WAIT_S = 1.0
 
 
 class SerialBridge:
@@ -84,7 +88,12 @@ class SerialBridge:
             with self._lock:
                 reply = self.board.feed(data, self.clock())
                 self.bytes_in += len(data)
+                done_s = self.board.board.reply_done_s
             if reply:
+                # The reply is on the host's side once the board has sent its last byte.
+                wait_s = done_s - self.clock()
+                if 0.0 < wait_s < MAX_REPLY_WAIT_S:
+                    self._stop.wait(wait_s)
                 try:
                     os.write(self._master, reply)
                     self.bytes_out += len(reply)
