@@ -254,6 +254,9 @@ class SimNode(Node):
             if p.name == 'publish_clock' and not p.value and self._lockstep:
                 return SetParametersResult(successful=False,
                                            reason='publish_clock must stay true in lockstep')
+            if p.name == 'real_time' and not p.value and getattr(self, '_bridge', None):
+                return SetParametersResult(successful=False, reason='real_time must stay '
+                                           'true behind a serial line (serial_port)')
         values = self._fields.values(SimNodeSettings)
         values.update({p.name: p.value for p in params if p.name in values})
         try:

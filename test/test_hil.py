@@ -115,6 +115,13 @@ def test_a_gait_through_the_driver_moves_the_simulated_snake(ros, tmp_path):
     assert ros.spin_until(moved, 20.0)
 
 
+def test_real_time_stays_on_behind_the_serial_line(ros, tmp_path):
+    node = make_sim(ros, tmp_path / 'ttySIM', 'ssc32')
+    result = node.set_parameters([Parameter('real_time', value=False)])[0]
+    assert not result.successful and 'serial_port' in result.reason
+    assert node.get_parameter('real_time').value is True
+
+
 def test_serial_port_refuses_lockstep(ros, tmp_path):
     with pytest.raises(ValueError, match='serial_port needs real_time'):
         sim_node.SimNode(context=ros.context, parameter_overrides=[
