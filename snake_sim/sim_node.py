@@ -256,6 +256,8 @@ class SimNode(Node):
         settings = SimNodeSettings(**self._fields.values(SimNodeSettings, values))
         if self._lockstep and not settings.publish_clock:
             raise ValueError('publish_clock must stay true in lockstep')
+        if getattr(self, '_bridge', None) and not settings.real_time:
+            raise ValueError('real_time must stay true behind a serial line (serial_port)')
         return settings
 
     # Input ------------------------------------------------------------------------------
