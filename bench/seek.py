@@ -75,7 +75,7 @@ def detector_timing(frames=300, passes=3):
     from snake_sim.physics.params import SimParams
     from snake_sim.physics.seek_scene import build_seek_scene, random_layout
     from snake_sim.physics.sim import SnakeSim
-    from snake_sim.replay.bag import camera_info_matrices
+    from snake_sim.messages import camera_info_matrices
     det = load_detector(config_path('seek/red_can.yaml'))
     images = []
     for seed in range(6):

@@ -17,7 +17,9 @@ The snake's URDF, generated from parameters (pure Python: no pybullet, no rclpy)
 
 One URDF serves PyBullet, robot_state_publisher and RViz. The tree, head to tail:
 
-    base_link (segment 1, the head; its frame at the segment's centre)
+    base_link     (the root: no inertia, as KDL wants; at the head's centre)
+      base_joint    (fixed, identity)
+    segment_1     (the head; its frame at the segment's centre)
       joint_1_yaw   (axis 0 0 -1, at the joint, spacing/2 behind the head's centre)
         joint_1_link  (a small servo-horn link between the two axes)
           joint_1_pitch (axis 0 -1 0, same point)
@@ -31,6 +33,8 @@ the other way relative to the parent, hence the negative axes.
 
 The ROS version adds sensor frames fixed to the head: head_imu_link, head_camera_link
 (x forward) and head_camera_optical_frame (z forward, x right, y down, REP-103 optical).
+PyBullet's version (root_link=False) has no base_link: PyBullet takes the first link as the
+free-floating base, and a massless one would be fixed to the world, so the head is its base.
 """
 
 import math
@@ -46,9 +50,12 @@ HORN_MASS_KG = 0.005            # the link between a joint's yaw and pitch axes
 WHEEL_RADIUS_M = 0.02           # visual only: the passive wheels are a force model
 
 
+ROOT_LINK = 'base_link'          # the inertia-free root, at the head's centre
+
+
 def segment_link(k):
     """Return the URDF link name of segment k (1-based; segment 1 is the head)."""
-    return 'base_link' if k == 1 else f'segment_{k}'
+    return f'segment_{k}'
 
 
 def horn_link(k):
@@ -83,14 +90,16 @@ def _inertial(m, ixx, iyy, izz, x=0.0):
 def build_urdf(n_segments=9, spacing_m=0.11, segment_length_m=0.10, segment_width_m=0.06,
                segment_height_m=0.05, segment_mass_kg=0.2, joint_limit_rad=math.pi / 2.0,
                max_torque_n_m=1.0, max_speed_rad_s=6.0, sensor_frames=True,
-               wheel_visuals=True, name='snake'):
+               wheel_visuals=True, name='snake', root_link=True):
     """
     Return the URDF (a string) of an n-segment snake with a yaw and a pitch axis per joint.
 
     Lengths in m, mass in kg, the joint limit in rad (symmetric), the servo's torque and
     speed limits in N m and rad/s (written as the joints' effort and velocity limits).
     sensor_frames adds the head's camera and IMU frames (the ROS description);
-    wheel_visuals draws a wheel under each segment. Raises ValueError naming a bad argument.
+    wheel_visuals draws a wheel under each segment; root_link adds the inertia-free base_link
+    (robot_state_publisher's KDL wants a root without inertia; PyBullet leaves it out).
+    Raises ValueError naming a bad argument.
     """
     n = check_n_segments(n_segments)
     spacing = in_range('spacing_m', spacing_m, 0.0, 10.0, low_open=True, unit='m')
@@ -143,6 +152,12 @@ def build_urdf(n_segments=9, spacing_m=0.11, segment_length_m=0.10, segment_widt
                 f'    <dynamics damping="0" friction="0"/>\n'
                 f'  </joint>\n')
 
+    if root_link:
+        parts.append(f'  <link name="{ROOT_LINK}"/>\n'
+                     '  <joint name="base_joint" type="fixed">\n'
+                     f'    <parent link="{ROOT_LINK}"/>\n'
+                     f'    <child link="{segment_link(1)}"/>\n'
+                     '    <origin xyz="0 0 0" rpy="0 0 0"/>\n  </joint>\n')
     parts.append(segment(1, 0.0))
     for k in range(1, n):
         # From the parent's frame to joint k: the head's frame is at its centre, the
@@ -156,14 +171,15 @@ def build_urdf(n_segments=9, spacing_m=0.11, segment_length_m=0.10, segment_widt
 
     if sensor_frames:
         cx, cz = camera_offset(length, height)
+        head = segment_link(1)
         parts.append(
             '  <link name="head_imu_link"/>\n'
             '  <joint name="head_imu_joint" type="fixed">\n'
-            '    <parent link="base_link"/>\n    <child link="head_imu_link"/>\n'
+            f'    <parent link="{head}"/>\n    <child link="head_imu_link"/>\n'
             '    <origin xyz="0 0 0" rpy="0 0 0"/>\n  </joint>\n'
             '  <link name="head_camera_link"/>\n'
             '  <joint name="head_camera_joint" type="fixed">\n'
-            '    <parent link="base_link"/>\n    <child link="head_camera_link"/>\n'
+            f'    <parent link="{head}"/>\n    <child link="head_camera_link"/>\n'
             f'    <origin xyz="{_f(cx)} 0 {_f(cz)}" rpy="0 0 0"/>\n  </joint>\n'
             '  <link name="head_camera_optical_frame"/>\n'
             '  <joint name="head_camera_optical_joint" type="fixed">\n'

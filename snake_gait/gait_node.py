@@ -41,6 +41,8 @@ from snake_gait.commands import CommandWatchdog, default_cmd_vel_gains
 from snake_gait.commands import parse_gait_command, twist_to_command
 from snake_gait.corrections import HeadSensors
 from snake_gait.fields import aliases
+from snake_gait.messages import gait_state, joint_commands, rclpy_types
+from snake_gait.messages import STATE_NAMES  # noqa: F401 - gait/state's names, as before
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.node_support import FieldParameters, run_node
 from snake_gait.params import GaitParams
@@ -48,8 +50,6 @@ from snake_gait.ros2_control import controller_order, reorder
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-STATE_NAMES = ('omega', 'alpha', 'gamma', 'phase', 'correction', 'correction_g',
-               'correction_h', 'caterpillar_weight')
 _FLAG_TEXT = {
     gen_mod.CORRECTION_SCALED: 'head correction scaled down (g = {g:.3f}) to keep joint 1 '
                                'within +-{lim:.3f} rad',
@@ -94,6 +94,7 @@ class GaitNode(Node):
         self._imu_queue = []        # (sample time on the node clock, yaw or None, rate)
         self._event_logged = {}
         self._last_tick = None
+        self._types = rclpy_types()
         self.add_pre_set_parameters_callback(
             lambda params: _head_correction_false_is_off(self._fields.pre_set(params)))
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -246,19 +247,10 @@ class GaitNode(Node):
                                            v=self._params.servo_max_speed_rad_s)
             self.get_logger().warning(text, throttle_duration_sec=5.0)
 
-        msg = JointState()
-        msg.header.stamp = now.to_msg()
-        msg.name = list(out.names)
-        msg.position = out.positions.tolist()
-        msg.velocity = out.velocities.tolist()
+        # snake_gait.messages builds both, for this node and for snake-sim's bags.
+        msg = joint_commands(self._types, now.nanoseconds, out)
         self._pub_cmd.publish(msg)
-
-        state = JointState()
-        state.header.stamp = msg.header.stamp
-        state.name = list(STATE_NAMES)
-        state.position = [out.omega, out.alpha, out.gamma, out.phase, out.correction,
-                          out.correction_g, out.correction_h, out.caterpillar_weight]
-        self._pub_state.publish(state)
+        self._pub_state.publish(gait_state(self._types, now.nanoseconds, out))
         self._publish_ros2_control(msg)
 
     # ros2_control outputs (off by default) ------------------------------------------------

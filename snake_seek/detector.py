@@ -29,8 +29,9 @@ positive above it. The optical frame is the ROS one: x right, y down, z forward.
 ColorDetector: an HSV range (the hue range may wrap through 0, as red does), a morphological
 opening and closing, the largest blob; distance from the target's known height (its width
 where the blob touches the top or bottom of the image). ArucoDetector: one ArUco marker of
-known side (cv2.aruco.ArucoDetector, OpenCV 4.7 or later; aruco_available() says whether
-this OpenCV has it). Configuration: a YAML file of the parameter fields plus 'kind'
+known side (cv2.aruco.ArucoDetector on OpenCV 4.7 or later, cv2.aruco.detectMarkers on
+4.6 with the contrib modules, as Ubuntu 24.04's python3-opencv; aruco_available() says
+whether this OpenCV has ArUco). Configuration: a YAML file of the parameter fields plus 'kind'
 (color or aruco), e.g. config/seek/red_can.yaml; errors name the file, field, value and
 allowed range.
 """
@@ -330,25 +331,44 @@ class ColorDetector:
 
 
 def aruco_available():
-    """Return True if this OpenCV has cv2.aruco.ArucoDetector (OpenCV 4.7 or later)."""
-    return hasattr(cv2, 'aruco') and hasattr(cv2.aruco, 'ArucoDetector')
+    """Return True if this OpenCV has an ArUco module (4.7's ArucoDetector or 4.6's API)."""
+    return hasattr(cv2, 'aruco') and (hasattr(cv2.aruco, 'ArucoDetector')
+                                      or hasattr(cv2.aruco, 'detectMarkers'))
+
+
+def _aruco_detect(dictionary_name):
+    """
+    Return detect(gray) -> (corners, ids) for a predefined dictionary, on either ArUco API.
+
+    OpenCV 4.7 and later: cv2.aruco.ArucoDetector. OpenCV 4.6 (Ubuntu 24.04's python3-opencv,
+    with the contrib modules): the functions cv2.aruco.detectMarkers, Dictionary_get and
+    DetectorParameters_create, which 4.7 replaced.
+    """
+    aruco = cv2.aruco
+    code = getattr(aruco, dictionary_name)
+    if hasattr(aruco, 'ArucoDetector'):
+        detector = aruco.ArucoDetector(aruco.getPredefinedDictionary(code),
+                                       aruco.DetectorParameters())
+        return lambda gray: detector.detectMarkers(gray)[:2]
+    dictionary = aruco.Dictionary_get(code)
+    parameters = aruco.DetectorParameters_create()
+    return lambda gray: aruco.detectMarkers(gray, dictionary, parameters=parameters)[:2]
 
 
 class ArucoDetector:
-    """One ArUco marker of known size (cv2.aruco.ArucoDetector); see aruco_available()."""
+    """One ArUco marker of known size (OpenCV 4.6 or later with ArUco; aruco_available())."""
 
     kind = 'aruco'
 
     def __init__(self, params=None):
         """params: an ArucoParams. Raises RuntimeError where this OpenCV has no ArUco."""
         if not aruco_available():
-            raise RuntimeError(f'OpenCV {cv2.__version__} has no cv2.aruco.ArucoDetector: the '
-                               'aruco target needs OpenCV 4.7 or later (opencv-python '
-                               '>= 4.7 has it); use a colour target instead')
+            raise RuntimeError(f'OpenCV {cv2.__version__} has no cv2.aruco: the aruco target '
+                               'needs OpenCV 4.7 or later, or 4.6 with the contrib modules '
+                               "(Ubuntu's python3-opencv, opencv-contrib-python); use a "
+                               'colour target instead')
         self.params = params if params is not None else ArucoParams()
-        aruco = cv2.aruco
-        dictionary = aruco.getPredefinedDictionary(getattr(aruco, self.params.dictionary))
-        self._detector = aruco.ArucoDetector(dictionary, aruco.DetectorParameters())
+        self._detect_markers = _aruco_detect(self.params.dictionary)
         half = self.params.marker_length_m / 2.0
         # ArUco's corner order: top-left, top-right, bottom-right, bottom-left.
         self._object = np.array([[-half, half, 0.0], [half, half, 0.0], [half, -half, 0.0],
@@ -359,7 +379,7 @@ class ArucoDetector:
         m = camera_matrix(k)
         img, _code = _image(image, bgr)
         gray = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY if bgr else cv2.COLOR_RGB2GRAY)
-        corners, ids, _rejected = self._detector.detectMarkers(gray)
+        corners, ids = self._detect_markers(gray)
         if ids is None or len(ids) == 0:
             return NOT_FOUND
         best, best_side = None, 0.0

@@ -30,8 +30,8 @@ from snake_seek.detector import KINDS
 class TargetNodeSettings:
     """target_node's settings: the detector and its outputs."""
 
-    kind: str = field('color', 'target kind (aruco needs OpenCV >= 4.7)', choices=KINDS,
-                      read_only=True)
+    kind: str = field('color', 'target kind (aruco needs cv2.aruco: OpenCV >= 4.7, or 4.6 '
+                      'with contrib)', choices=KINDS, read_only=True)
     detector_config: str = field(
         '', 'detector YAML (snake_seek.detector fields plus kind)', read_only=True,
         note="'' = the packaged config/seek/red_can.yaml for color, the ArucoParams defaults "

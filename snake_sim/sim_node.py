@@ -16,12 +16,13 @@
 sim_node: the PyBullet snake behind the robot's topic interface (docs/interface.md).
 
 Consumes joint_commands (sensor_msgs/JointState); publishes joint_states, odom (the head)
-and body/odom (the virtual chassis), TF odom -> base_link (through tf2_ros'
-TransformBroadcaster where tf2_ros is installed; a plain /tf publisher where only tf2_msgs
-is, e.g. the PyPI rclpy of `make test`), head/imu, head_camera/image_raw and
+and body/odom (the virtual chassis), TF odom -> base_link and base_link -> virtual_chassis
+(through tf2_ros' TransformBroadcaster where tf2_ros is installed; a plain /tf publisher
+where only tf2_msgs is, e.g. the PyPI rclpy of `make test`), head/imu, head_camera/image_raw and
 head_camera/camera_info, /clock when it owns time (publish_clock), and diagnostics on the
 absolute /diagnostics (diagnostic_updater's shape: name '<node name>: simulation'). The
-physics lives in snake_sim.physics.sim.SnakeSim; this node only wires it up.
+physics lives in snake_sim.physics.sim.SnakeSim, the messages are built by
+snake_sim.messages (which the bag writer shares); this node only wires it up.
 
 Time: the stepping timer runs on the steady (wall) clock, so the node works whether or not
 anything publishes /clock. With real_time the simulation follows the wall clock; without,
@@ -38,12 +39,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 
-from snake_gait import quaternion
 from snake_gait.callback_guard import CallbackGuard
+from snake_gait.messages import rclpy_types, time_msg
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_joint_targets
 from snake_gait.node_support import FieldParameters, run_node
@@ -52,12 +52,11 @@ from snake_sim.evaluation.report import write_json
 from snake_sim.physics.params import SimNodeSettings, SimParams
 from snake_sim.physics.sensors import advance, CommandFollower, ImuModel
 from snake_sim.physics.sim import SnakeSim
-from snake_sim.replay.bag import BASE_FRAME, CAMERA_FRAME, camera_info_matrices, IMU_FRAME
-from snake_sim.replay.bag import ODOM_FRAME
+from snake_sim import messages
+from snake_sim.messages import BASE_FRAME, BODY_FRAME, ODOM_FRAME
 
 try:  # tf2_msgs is a ROS package, not on PyPI: TF is skipped (with a warning) without it
     from tf2_msgs.msg import TFMessage
-    from geometry_msgs.msg import TransformStamped
 except ImportError:  # pragma: no cover - depends on the install
     TFMessage = None
 try:  # a ROS install has tf2_ros; PyPI's rclpy does not
@@ -69,16 +68,9 @@ TICK_S = 0.005             # wall period of the stepping timer, s
 MAX_COMMAND_AGE_S = 0.25  # a command stamped further from now than this counts as new
 MAX_BACKLOG_S = 0.25       # real time: a longer lag is dropped, not caught up
 FAST_BATCH_S = 1.0 / 30.0  # as fast as possible: sim time stepped per timer tick, s
-BODY_FRAME = 'virtual_chassis'
 LOCKSTEP_REPUBLISH_S = 0.2  # lockstep: while waiting, /clock again this often (wall), s
 LOCKSTEP_WARN_S = 5.0       # lockstep: warn once when no command came for this long, s
 LOCKSTEP_SETTLE_S = 0.5     # lockstep: the gait's topics matched this long before starting
-# Odometry covariances (row-major 6x6, x y z roll pitch yaw). The simulation's odometry is
-# its ground truth, exact to float rounding: a tiny variance, not 0 (0 reads as "unknown"
-# to some filters). body/odom carries no angular velocity (it is left 0): its variance is
-# huge, so that no filter trusts that 0.
-GROUND_TRUTH_VARIANCE = 1e-9
-UNKNOWN_VARIANCE = 1e6
 
 
 class SimNode(Node):
@@ -112,6 +104,8 @@ class SimNode(Node):
         self._follower = CommandFollower(len(self._names), self._extrapolation)
         self._imu = ImuModel(self.sim_params)
         self._index = {n: i for i, n in enumerate(self._names)}
+        self._types = rclpy_types()
+        self._chain = messages.ros_chain(self.sim_params)
         self._cmd_arrival = None       # node-clock seconds of the last good command
         self._holding = False
         self._received = 0
@@ -153,8 +147,8 @@ class SimNode(Node):
         elif TFMessage is not None:   # no tf2_ros (PyPI rclpy): the same message by hand
             self._pub_tf = _TfPublisher(self)
         else:
-            self.get_logger().warning('tf2_msgs is not installed: TF odom -> base_link is not '
-                                      'published (odom is)')
+            self.get_logger().warning('tf2_msgs is not installed: TF odom -> base_link -> '
+                                      'virtual_chassis is not published (odom is)')
         guard = self._guard = CallbackGuard(self.get_logger())   # no callback kills the node
         self.create_subscription(JointState, 'joint_commands',
                                  guard.wrap(self._on_command, 'joint_commands'), reliable)
@@ -414,26 +408,26 @@ class SimNode(Node):
     def _publish_clock_msg(self):
         self._lock.clock_pending = False
         self._lock.last_clock_wall_s = self._wall.now().nanoseconds * 1e-9
-        self._pub_clock.publish(ClockMsg(clock=Time(nanoseconds=self._lock.clock_ns).to_msg()))
+        self._pub_clock.publish(ClockMsg(clock=time_msg(self._types, self._lock.clock_ns)))
 
-    def _stamp(self):
+    def _stamp_ns(self):
         if self._publish_clock:
-            return Time(nanoseconds=int(round(self.sim.time_s * 1e9))).to_msg()
-        return self.get_clock().now().to_msg()
+            return int(round(self.sim.time_s * 1e9))
+        return self.get_clock().now().nanoseconds
 
     def _publish_due(self):
         t = self.sim.time_s
         stamp = None
         if self._publish_clock and not self._lockstep:
-            stamp = self._stamp()
-            self._pub_clock.publish(ClockMsg(clock=stamp))
+            stamp = self._stamp_ns()
+            self._pub_clock.publish(ClockMsg(clock=time_msg(self._types, stamp)))
         for sample in self._imu.update(t, self.sim.imu):
             self._publish_imu(sample)
         due_state = t + 1e-9 >= self._next['state']
         due_cam = self._camera and t + 1e-9 >= self._next['camera']
         if not (due_state or due_cam):
             return
-        stamp = stamp or self._stamp()
+        stamp = self._stamp_ns() if stamp is None else stamp
         if due_state:
             self._next['state'] = advance(self._next['state'], self._state_dt, t)
             self._publish_state(stamp)
@@ -442,98 +436,32 @@ class SimNode(Node):
                                            1.0 / self.sim_params.camera_rate_hz, t)
             self._publish_camera(stamp)
 
-    # Output -----------------------------------------------------------------------------
+    # Output (snake_sim.messages builds every message; the bag writer shares it) -----------
     def _publish_state(self, stamp):
-        sim = self.sim
-        js = JointState()
-        js.header.stamp = stamp
-        js.name = self._names
-        js.position = sim.joint_positions.tolist()
-        js.velocity = sim.joint_velocities.tolist()
-        js.effort = sim.joint_efforts.tolist()
-        self._pub_js.publish(js)
-        self._pub_odom.publish(self._odometry(
-            stamp, BASE_FRAME, sim.head_position, sim.head_quaternion,
-            sim.head_linear_velocity, sim.head_angular_velocity))
-        yaw = sim.body_yaw
-        q_body = (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
-        com_v = sim.com_velocity
-        self._pub_body.publish(self._odometry(stamp, BODY_FRAME, sim.com_position, q_body,
-                                              com_v, np.zeros(3), angular_known=False))
+        state = messages.StateSample.of(self.sim)
+        for pub, msg in zip((self._pub_js, self._pub_odom, self._pub_body),
+                            messages.state_messages(self._types, stamp, state)):
+            pub.publish(msg)
         if self._pub_tf is not None:
-            tf = TransformStamped()
-            tf.header.stamp = stamp
-            tf.header.frame_id = ODOM_FRAME
-            tf.child_frame_id = BASE_FRAME
-            p, q = sim.head_position, sim.head_quaternion
-            tf.transform.translation.x, tf.transform.translation.y = float(p[0]), float(p[1])
-            tf.transform.translation.z = float(p[2])
-            (tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z,
-             tf.transform.rotation.w) = (float(v) for v in q)
-            self._pub_tf.sendTransform(tf)
-
-    @staticmethod
-    def _odometry(stamp, child, pos, quat, v_world, w_world, angular_known=True):
-        r = quaternion.matrix(quat)
-        v = r.T @ np.asarray(v_world, dtype=float)
-        w = r.T @ np.asarray(w_world, dtype=float)
-        msg = Odometry()
-        msg.header.stamp = stamp
-        msg.header.frame_id = ODOM_FRAME
-        msg.child_frame_id = child
-        pp = msg.pose.pose
-        pp.position.x, pp.position.y, pp.position.z = (float(x) for x in pos)
-        pp.orientation.x, pp.orientation.y, pp.orientation.z, pp.orientation.w = (
-            float(x) for x in quat)
-        tw = msg.twist.twist
-        tw.linear.x, tw.linear.y, tw.linear.z = (float(x) for x in v)
-        tw.angular.x, tw.angular.y, tw.angular.z = (float(x) for x in w)
-        msg.pose.covariance = odometry_covariance(True)
-        msg.twist.covariance = odometry_covariance(angular_known)
-        return msg
+            # One TFMessage of both transforms, as the bag has it.
+            self._pub_tf.sendTransform(messages.tf_transforms(self._types, stamp, state,
+                                                              self._chain))
 
     def _publish_imu(self, sample):
         # Stamped with when the sample was taken (a driver's stamp), not when it is sent.
         if self._publish_clock:
-            stamp = Time(nanoseconds=int(round(sample.t_s * 1e9))).to_msg()
+            stamp = int(round(sample.t_s * 1e9))
         elif self._real_time:
-            stamp = Time(nanoseconds=int(round(self._node_time_of(sample.t_s) * 1e9))).to_msg()
+            stamp = int(round(self._node_time_of(sample.t_s) * 1e9))
         else:
             late_ns = int(round((self.sim.time_s - sample.t_s) * 1e9))
-            stamp = Time(nanoseconds=self.get_clock().now().nanoseconds - late_ns).to_msg()
-        msg = Imu()
-        msg.header.stamp = stamp
-        msg.header.frame_id = IMU_FRAME
-        q = sample.orientation if sample.orientation is not None else (0.0, 0.0, 0.0, 0.0)
-        msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = q
-        msg.orientation_covariance = list(self._imu.orientation_covariance(sample.t_s))
-        (msg.angular_velocity.x, msg.angular_velocity.y,
-         msg.angular_velocity.z) = sample.angular_velocity
-        msg.angular_velocity_covariance = list(
-            self._imu.angular_velocity_covariance(sample.t_s))
-        (msg.linear_acceleration.x, msg.linear_acceleration.y,
-         msg.linear_acceleration.z) = sample.linear_acceleration
-        self._pub_imu.publish(msg)
+            stamp = self.get_clock().now().nanoseconds - late_ns
+        self._pub_imu.publish(messages.imu_message(self._types, stamp, sample, self._imu))
 
     def _publish_camera(self, stamp):
-        sp = self.sim_params
-        rgb = self.sim.render_camera()
-        img = Image()
-        img.header.stamp = stamp
-        img.header.frame_id = CAMERA_FRAME
-        img.height, img.width = rgb.shape[0], rgb.shape[1]
-        img.encoding = 'rgb8'
-        img.is_bigendian = 0
-        img.step = rgb.shape[1] * 3
-        img.data = rgb.tobytes()
+        img, info = messages.camera_messages(self._types, stamp, self.sim.render_camera(),
+                                             self.sim_params)
         self._pub_img.publish(img)
-        info = CameraInfo()
-        info.header = img.header
-        info.height, info.width = img.height, img.width
-        info.distortion_model = 'plumb_bob'
-        info.d = [0.0] * 5
-        info.k, info.r, info.p = camera_info_matrices(sp.camera_width_px, sp.camera_height_px,
-                                                      sp.camera_hfov_rad)
         self._pub_info.publish(info)
 
     def _publish_diagnostics(self):
@@ -562,7 +490,7 @@ class SimNode(Node):
         }
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray()
-        msg.header.stamp = self._stamp()
+        msg.header.stamp = time_msg(self._types, self._stamp_ns())
         msg.status = [status]
         self._pub_diag.publish(msg)
 
@@ -605,16 +533,8 @@ class _TfPublisher:
     def __init__(self, node):
         self._pub = node.create_publisher(TFMessage, '/tf', QoSProfile(depth=100))
 
-    def sendTransform(self, transform):  # noqa: N802 - tf2_ros' name
-        self._pub.publish(TFMessage(transforms=[transform]))
-
-
-def odometry_covariance(angular_known=True):
-    """Return a 6x6 row-major covariance: ground truth, angular part unknown if asked."""
-    cov = [0.0] * 36
-    for i in range(6):
-        cov[7 * i] = GROUND_TRUTH_VARIANCE if i < 3 or angular_known else UNKNOWN_VARIANCE
-    return cov
+    def sendTransform(self, transforms):  # noqa: N802 - tf2_ros' name
+        self._pub.publish(TFMessage(transforms=list(transforms)))
 
 
 class _Lockstep:

@@ -18,7 +18,7 @@ import pathlib
 import re
 
 from snake_gait.joints import joint_names
-from snake_sim.replay import bag
+from snake_sim import messages as bag
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NODES = ('snake_gait/gait_node.py', 'snake_gait/teleop_node.py', 'snake_sim/sim_node.py',

@@ -209,7 +209,7 @@ def test_the_detector_reads_rendered_frames_within_one_degree():
     from snake_sim.physics.seek_scene import (build_seek_scene, fixed_layout,
                                               random_distractors, target_bearing_rad)
     from snake_sim.physics.sim import SnakeSim
-    from snake_sim.replay.bag import camera_info_matrices
+    from snake_sim.messages import camera_info_matrices
     rng = np.random.default_rng(4)
     for distance, bearing_deg, heading in [(2.0, 18.0, 0.3), (3.5, -22.0, -2.0),
                                            (1.0, 5.0, 1.0)]:
@@ -231,14 +231,21 @@ def test_the_detector_reads_rendered_frames_within_one_degree():
         assert d.distance_m == pytest.approx(distance - 0.033, rel=0.2)
 
 
+def marker_image(marker_id, side_px):
+    """Return a DICT_4X4_50 marker image, with OpenCV 4.7's or 4.6's function."""
+    aruco = cv2.aruco
+    dictionary = aruco.getPredefinedDictionary(aruco.DICT_4X4_50)
+    if hasattr(aruco, 'generateImageMarker'):
+        return aruco.generateImageMarker(dictionary, marker_id, side_px)
+    return aruco.drawMarker(dictionary, marker_id, side_px)
+
+
 @pytest.mark.skipif(not detector.aruco_available(),
-                    reason='this OpenCV has no cv2.aruco.ArucoDetector (OpenCV < 4.7)')
+                    reason='this OpenCV has no cv2.aruco (no contrib modules)')
 def test_aruco_marker_bearing_and_distance():
     from snake_seek.detector import ArucoDetector, ArucoParams
-    aruco = cv2.aruco
     side_px = 40
-    marker = aruco.generateImageMarker(aruco.getPredefinedDictionary(aruco.DICT_4X4_50), 7,
-                                       side_px)
+    marker = marker_image(7, side_px)
     img = np.full((H, W, 3), 255, np.uint8)
     u0, v0 = 30, 35      # the marker's top-left corner, px (white border around it)
     img[v0:v0 + side_px, u0:u0 + side_px] = marker[:, :, None]
@@ -262,12 +269,31 @@ def test_the_packaged_aruco_config_loads_where_opencv_has_aruco():
         det = load_detector(path)
         assert det.kind == 'aruco' and det.params.marker_length_m == 0.10
     else:
-        with pytest.raises(RuntimeError, match='OpenCV 4.7 or later'):
+            with pytest.raises(RuntimeError, match='OpenCV 4.7 or later, or 4.6 with the contrib'):
             load_detector(path)
+
+
+@pytest.mark.skipif(not hasattr(getattr(cv2, 'aruco', None), 'detectMarkers')
+                    or hasattr(cv2.aruco, 'ArucoDetector'),
+                    reason='OpenCV 4.6 API only (make test-compat: opencv-contrib 4.6, as '
+                           "Ubuntu 24.04's python3-opencv)")
+def test_opencv_4_6_finds_the_marker_through_detect_markers(monkeypatch):
+    # Ubuntu 24.04's OpenCV: no ArucoDetector; the target must still be found, through the
+    # 4.6 functions (and not through some other path), so count the calls.
+    from snake_seek.detector import ArucoDetector, ArucoParams
+    calls = []
+    real = cv2.aruco.detectMarkers
+    monkeypatch.setattr(cv2.aruco, 'detectMarkers',
+                        lambda *a, **k: calls.append(1) or real(*a, **k))
+    img = np.full((H, W, 3), 255, np.uint8)
+    img[35:75, 30:70] = marker_image(7, 40)[:, :, None]
+    d = ArucoDetector(ArucoParams(marker_id=7)).detect(img, K)
+    assert d.found and d.kind == 'aruco' and calls == [1]
+    assert d.u_px == pytest.approx(49.5, abs=1.0) and d.v_px == pytest.approx(54.5, abs=1.0)
 
 
 def test_aruco_without_the_module_fails_loud(monkeypatch):
     from snake_seek.detector import ArucoDetector
     monkeypatch.setattr(detector, 'aruco_available', lambda: False)
-    with pytest.raises(RuntimeError, match='OpenCV 4.7 or later'):
+    with pytest.raises(RuntimeError, match='has no cv2.aruco.*OpenCV 4.7 or later'):
         ArucoDetector()

@@ -37,7 +37,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from snake_seek import detector
 from snake_seek.detector import Detection
 from snake_seek.target_node import TargetNode
-from snake_sim.replay.bag import camera_info_matrices
+from snake_sim.messages import camera_info_matrices
 
 pytestmark = pytest.mark.ros
 
@@ -183,7 +183,7 @@ def test_mono8_is_read_with_its_padding(ros):
 
 
 @pytest.mark.skipif(not detector.aruco_available(),
-                    reason='this OpenCV has no cv2.aruco.ArucoDetector (OpenCV < 4.7)')
+                    reason='this OpenCV has no cv2.aruco (no contrib modules)')
 def test_an_aruco_marker_in_a_mono8_image(ros, tmp_path):
     config = tmp_path / 'marker.yaml'
     config.write_text('kind: aruco\ndictionary: DICT_4X4_50\nmarker_id: 7\n'
@@ -191,8 +191,8 @@ def test_an_aruco_marker_in_a_mono8_image(ros, tmp_path):
     rig = Rig(ros, kind='aruco', detector_config=str(config))
     aruco = cv2.aruco
     side = 30
-    marker = aruco.generateImageMarker(aruco.getPredefinedDictionary(aruco.DICT_4X4_50), 7,
-                                       side)
+    draw = getattr(aruco, 'generateImageMarker', None) or aruco.drawMarker   # 4.7 or 4.6
+    marker = draw(aruco.getPredefinedDictionary(aruco.DICT_4X4_50), 7, side)
     img = np.full((H, W, 3), 255, np.uint8)
     u0, v0 = 100, 40
     img[v0:v0 + side, u0:u0 + side] = marker[:, :, None]

@@ -87,6 +87,8 @@ def build_parser():
     o.add_argument('--out', default=os.path.join('results', 'replay'),
                    help='output folder (default results/replay)')
     o.add_argument('--no-bag', action='store_true', help='do not write the rosbag2 of the run')
+    o.add_argument('--bag-compression', choices=('none', 'zstd'), default='none',
+                   help='compress each message of the rosbag2 (default none)')
     o.add_argument('--no-video', action='store_true', help='do not write the video')
     o.add_argument('--gui', action='store_true',
                    help='open a PyBullet window (the bag plays at its own pace)')
@@ -157,7 +159,7 @@ def _main(argv):
                             duration_s=args.duration, camera=not args.no_camera,
                             command_rate_hz=args.command_rate,
                             settle_cycles=args.settle_cycles, gui=args.gui, progress=prog,
-                            warn=None if quiet else warn)
+                            warn=None if quiet else warn, record_topics=not args.no_bag)
     except ValueError as e:
         return _error(str(e))
     except KeyboardInterrupt:
@@ -174,7 +176,8 @@ def _main(argv):
                 'camera': not args.no_camera, 'label': 'replay'}
     try:
         report = write_run(result.episode, args.out, run_info, label='replay',
-                           bag=not args.no_bag, video=not args.no_video)
+                           bag=not args.no_bag, video=not args.no_video,
+                           bag_compression=args.bag_compression)
         report['replay'] = section
         if recording.kind == 'joint_commands':
             report['params']['gait'] = None

@@ -146,6 +146,8 @@ def build_parser():
     o.add_argument('--compare', action='store_true',
                    help='run uncorrected and corrected and write the comparison')
     o.add_argument('--no-bag', action='store_true', help='do not write the rosbag2')
+    o.add_argument('--bag-compression', choices=('none', 'zstd'), default='none',
+                   help='compress each message of the rosbag2 (default none)')
     o.add_argument('--no-video', action='store_true', help='do not write videos')
     o.add_argument('--gui', action='store_true',
                    help='open a PyBullet window (real time) with keyboard control of omega, '
@@ -303,7 +305,7 @@ def _main(argv):
                               command_rate_hz=args.command_rate, gui=args.gui,
                               real_time=args.gui, progress=prog,
                               settle_cycles=args.settle_cycles, on_step=keys,
-                              pipeline=args.pipeline)
+                              pipeline=args.pipeline, record_topics=not args.no_bag)
             prog.done(res)
             if res.metrics['window']['cycles'] == 0 and gp.omega != 0.0:
                 sys.stderr.write(
@@ -316,7 +318,8 @@ def _main(argv):
                         'camera': not args.no_camera, 'label': label,
                         'pipeline': args.pipeline, 'profile': args.profile}
             reports[label] = write_run(res, out_dir, run_info, label=label,
-                                       bag=not args.no_bag, video=not args.no_video)
+                                       bag=not args.no_bag, video=not args.no_video,
+                                       bag_compression=args.bag_compression)
             results[label] = res
             if not args.compare:
                 print(f'wrote {os.path.join(out_dir, "report.json")}')

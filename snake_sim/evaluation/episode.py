@@ -70,6 +70,8 @@ class EpisodeResult:
     series: dict of numpy arrays, one row per physics step (see _SERIES; joint arrays in
     joint_names order). frames: list of (H, W, 3) uint8 RGB images (None without camera),
     frame_times: their sim times, s. metrics: see snake_sim.evaluation.metrics.compute_metrics.
+    topics: what the nodes would have published (snake_sim.evaluation.topics.TopicLog), with
+    run_episode(record_topics=True); None otherwise.
     """
 
     gait_params: object
@@ -82,6 +84,7 @@ class EpisodeResult:
     frame_times: np.ndarray = None
     wall_time_s: float = 0.0
     steps: int = 0
+    topics: object = None
 
     @property
     def real_time_factor(self):
@@ -93,7 +96,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 command_rate_hz=None, settle_cycles=1.0, client=None, gui=False,
                 real_time=False, progress=None, on_step=None, generator=None,
                 metrics_fn=None, pipeline=False,
-                command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None):
+                command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None,
+                record_topics=False):
     """
     Run the gait on the simulated snake for duration_s seconds of sim time.
 
@@ -115,8 +119,9 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     are added to it). pipeline: run the ROS pipeline's loop (module docstring):
     command_rate_hz then defaults to 50 Hz and the gait ticks at exact multiples of its
     period (first at one period, as gait_node's timer); command_extrapolation_s: how long the
-    servos follow a command's velocity (sim_node's parameter). Raises ValueError for bad
-    arguments.
+    servos follow a command's velocity (sim_node's parameter). record_topics: keep what
+    gait_node and sim_node would publish, at their rates (result.topics, for a rosbag2).
+    Raises ValueError for bad arguments.
     """
     sp = sim_params if sim_params is not None else SimParams(n_segments=gait_params.n_segments)
     if sp.n_segments != gait_params.n_segments:
@@ -149,11 +154,18 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
         next_report = wall0 + 0.5
         if pipeline:
             tick = _PipelineTick(sim, gen, cmd_rate, command_extrapolation_s)
+        topics = None
+        if record_topics:
+            from snake_sim.evaluation.topics import TopicLog
+            topics = TopicLog(sp, gait_rate_hz=cmd_rate if pipeline else PIPELINE_COMMAND_RATE_HZ,
+                              imu_model=tick.imu if pipeline else None)
         done = False
         for i in range(n_steps):
             if pipeline:
                 out = tick.before_step(out)
                 if tick.ticked:
+                    if topics is not None:
+                        topics.gait_tick(tick.last_tick_s, out)
                     phase_acc += (out.phase - phase_prev + math.pi) % (2.0 * math.pi) - math.pi
                     phase_prev = out.phase
                     if on_step is not None:
@@ -162,13 +174,16 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 sensors = HeadSensors(sim.head_yaw, sim.head_yaw_rate)
                 out = gen.step(every / rate, sensors=sensors)
                 sim.set_joint_targets(out.positions, out.velocities)
+                if topics is not None:
+                    topics.gait_sample(sim.time_s, out)
                 phase_acc += (out.phase - phase_prev + math.pi) % (2.0 * math.pi) - math.pi
                 phase_prev = out.phase
                 if on_step is not None:
                     done = on_step(sim, out, gen) is True
             sim.step()
-            if pipeline:
-                tick.after_step()
+            delivered = tick.after_step() if pipeline else None
+            if topics is not None:
+                topics.after_step(sim, delivered)
             recorder.record(sim, out, phase_acc)
             if camera and sim.time_s + 1e-9 >= next_frame:
                 frames.append(sim.render_camera())
@@ -200,7 +215,7 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     metrics['real_time_factor'] = duration_s / wall if wall > 0 else None
     metrics['wall_time_s'] = wall
     return EpisodeResult(gait_params, sp, duration_s, joint_names, series, metrics, frames,
-                         frame_times, wall, n_steps)
+                         frame_times, wall, n_steps, topics)
 
 
 class _PipelineTick:
@@ -211,7 +226,7 @@ class _PipelineTick:
         self.gen = gen
         self.period_s = 1.0 / rate_hz
         self._period_ns = int(round(1e9 / rate_hz))
-        self._last_tick_s = None
+        self.last_tick_s = None        # the latest tick's time, s
         self.imu = ImuModel(sim.params)
         self.follower = CommandFollower(len(sim.joint_names), extrapolation_s)
         self.k = 1                     # the next gait tick is at k periods
@@ -230,8 +245,8 @@ class _PipelineTick:
         # step would pass its tick time.
         self.ticked = sim.time_s + self._dt > t_tick + 1e-9
         if self.ticked:
-            dt = self.period_s if self._last_tick_s is None else t_tick - self._last_tick_s
-            self._last_tick_s = t_tick
+            dt = self.period_s if self.last_tick_s is None else t_tick - self.last_tick_s
+            self.last_tick_s = t_tick
             out = self.gen.step(dt, sensors=self._sensors(t_tick))
             # The command is for the tick's time, which lies between physics steps.
             self.follower.command(t_tick, out.positions, out.velocities)
@@ -244,10 +259,11 @@ class _PipelineTick:
         return out
 
     def after_step(self):
-        """Let the IMU model take and deliver its samples for the step just made."""
+        """Let the IMU model take and deliver its samples for the step just made; return them."""
         got = self.imu.update(self.sim.time_s, self.sim.imu)
         if got:
             self.pending.extend(got)
+        return got
 
     def _sensors(self, t_tick):
         # Every sample delivered since the last tick, oldest first, each with its age: what

@@ -156,8 +156,13 @@ def write_video(frames_list, labels, fps, path):
     return path
 
 
-def write_run(result, out_dir, run_info=None, label='', bag=True, video=True):
-    """Write one run's report.json, plots, video and bag into out_dir; returns the report."""
+def write_run(result, out_dir, run_info=None, label='', bag=True, video=True,
+              bag_compression='none'):
+    """
+    Write one run's report.json, plots, video and bag into out_dir; returns the report.
+
+    The bag needs a run with record_topics=True; bag_compression: 'none' or 'zstd'.
+    """
     os.makedirs(out_dir, exist_ok=True)
     files = {}
     plot_yaw_rate({label or 'run': result}, os.path.join(out_dir, 'head_yaw_rate.png'))
@@ -173,7 +178,7 @@ def write_run(result, out_dir, run_info=None, label='', bag=True, video=True):
         from snake_sim.replay.bag import write_bag
         bag_dir = os.path.join(out_dir, 'bag')
         _remove_old_bag(bag_dir)
-        write_bag(result, bag_dir)
+        write_bag(result, bag_dir, compression=bag_compression)
         files['rosbag2_mcap'] = 'bag'
     report = report_dict(result, run_info, files)
     write_json(os.path.join(out_dir, 'report.json'), report)

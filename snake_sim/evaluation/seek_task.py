@@ -140,7 +140,7 @@ class _SeekLoop:
     def start(self, sim):
         from snake_seek.detector import draw_detection
         from snake_sim.physics.seek_scene import build_seek_scene, target_bearing_rad, target_gap_m
-        from snake_sim.replay.bag import camera_info_matrices
+        from snake_sim.messages import camera_info_matrices
         self._truth = (target_bearing_rad, target_gap_m)
         self._draw = draw_detection
         build_seek_scene(sim.client, self.task.layout)

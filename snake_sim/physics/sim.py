@@ -117,7 +117,7 @@ class SnakeSim:
         urdf = build_urdf(p.n_segments, p.spacing_m, p.segment_length_m, p.segment_width_m,
                           p.segment_height_m, p.segment_mass_kg, p.joint_limit_rad,
                           p.servo_max_torque_n_m, p.servo_max_speed_rad_s,
-                          sensor_frames=False, wheel_visuals=True)
+                          sensor_frames=False, wheel_visuals=True, root_link=False)
         self.rest_height_m = p.segment_height_m / 2.0
         with tempfile.TemporaryDirectory(prefix='snake_sim_') as tmp:
             path = os.path.join(tmp, 'snake.urdf')

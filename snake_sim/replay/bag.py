@@ -13,195 +13,162 @@
 # limitations under the License.
 
 """
-Write an episode as a rosbag2 (MCAP) with the interface spec's message types (no rclpy).
+Write an in-process run as the rosbag2 (MCAP) `ros2 bag record -a` would make of the nodes.
 
-Topics (relative names under the namespace, `snake` by default; TF on the global /tf that
-tf2 tools listen to): joint_commands, joint_states, odom, head/imu, gait/state,
-head_camera/image_raw, head_camera/camera_info, /tf. Stamps are simulation time from 0 s;
-play the bag with `ros2 bag play --clock`.
+The messages are what gait_node, sim_node and robot_state_publisher would have published
+during the run (snake_sim.evaluation.topics.TopicLog: their rates, their stamps), built by
+the builders the nodes call (snake_gait.messages, snake_sim.messages) on rosbags' classes.
+Topics, relative under the namespace (`snake` by default) but for the global TF ones:
+joint_commands and gait/state (gait_node), joint_states, odom, body/odom, head/imu,
+head_camera/image_raw and head_camera/camera_info (sim_node), robot_description (latched)
+and /tf, /tf_static (sim_node and robot_state_publisher). Each topic's offered QoS is in the
+metadata (so `ros2 bag play` offers /tf_static and robot_description transient local again),
+with `ros_distro: jazzy`. Log times are when a message would reach the recorder (an IMU
+sample after its latency), stamps when it was taken; sim time from 0 s: play the bag with
+`ros2 bag play --clock`. Not recorded: /clock (`--clock` makes it), /diagnostics.
 """
 
-import math
+import pathlib
 
-import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness
+from rosbags.interfaces import QosReliability, QosTime
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
-from snake_gait import quaternion
-from snake_sim.physics.sim import camera_intrinsics
+from snake_description.kinematics import Chain
+from snake_gait import messages as gait_msgs
+from snake_sim import messages as sim_msgs
 
-STATE_RATE_HZ = 50.0      # joint_states, odom, tf, gait/state, joint_commands
-IMU_RATE_HZ = 100.0
-GAIT_STATE_NAMES = ('omega', 'alpha', 'gamma', 'phase', 'correction')
-ODOM_FRAME = 'odom'
-BASE_FRAME = 'base_link'
-IMU_FRAME = 'head_imu_link'
-CAMERA_FRAME = 'head_camera_optical_frame'
+COMPRESSIONS = ('none', 'zstd')
+ROS_DISTRO = 'jazzy'
+_DEFAULT = QosTime(0, 0)       # deadline, lifespan, lease: the rmw defaults (not set)
 
 
-def camera_info_matrices(width_px, height_px, hfov_rad):
-    """Return (k, r, p) of the head camera as flat lists (row-major 3x3, 3x3, 3x4)."""
-    fx, fy, cx, cy = camera_intrinsics(width_px, height_px, hfov_rad)
-    k = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
-    r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-    p = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
-    return k, r, p
+def _qos(reliable=True, depth=10, latched=False):
+    return Qos(QosHistory.KEEP_LAST, depth,
+               QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
+               QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+               _DEFAULT, _DEFAULT, QosLiveliness.AUTOMATIC, _DEFAULT, False)
 
 
-def _open_writer(path):
-    try:
-        return Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
-    except TypeError:  # rosbags < 0.11 takes no version argument
-        return Writer(path, storage_plugin=StoragePlugin.MCAP)
+RELIABLE = _qos()                                   # the nodes' "reliable" (depth 10)
+SENSOR = _qos(reliable=False, depth=5)              # rclpy's qos_profile_sensor_data
+TF = _qos(depth=100)                                # tf2_ros' TransformBroadcaster
+LATCHED = _qos(depth=1, latched=True)               # /tf_static, robot_description
+
+# topic (relative unless absolute) -> (type, offered QoS profiles: one per publisher)
+TOPICS = {
+    'joint_commands': ('sensor_msgs/msg/JointState', [RELIABLE]),
+    'gait/state': ('sensor_msgs/msg/JointState', [RELIABLE]),
+    'joint_states': ('sensor_msgs/msg/JointState', [RELIABLE]),
+    'odom': ('nav_msgs/msg/Odometry', [RELIABLE]),
+    'body/odom': ('nav_msgs/msg/Odometry', [RELIABLE]),
+    'head/imu': ('sensor_msgs/msg/Imu', [SENSOR]),
+    'head_camera/image_raw': ('sensor_msgs/msg/Image', [SENSOR]),
+    'head_camera/camera_info': ('sensor_msgs/msg/CameraInfo', [SENSOR]),
+    'robot_description': ('std_msgs/msg/String', [LATCHED]),
+    '/tf': ('tf2_msgs/msg/TFMessage', [TF, TF]),     # sim_node, robot_state_publisher
+    '/tf_static': ('tf2_msgs/msg/TFMessage', [LATCHED]),
+}
 
 
-class _Msgs:
-    """Builders of rosbags message objects."""
+class _JazzyWriter(Writer):
+    """rosbags' Writer with `ros_distro: jazzy` in the metadata (rosbags writes its name)."""
 
-    def __init__(self, store):
-        self.t = store.types
-        self.store = store
-
-    def header(self, t_s, frame=''):
-        sec = int(math.floor(t_s))
-        nsec = int(round((t_s - sec) * 1e9))
-        if nsec >= 1000000000:
-            sec, nsec = sec + 1, nsec - 1000000000
-        return self.t['std_msgs/msg/Header'](
-            stamp=self.t['builtin_interfaces/msg/Time'](sec=sec, nanosec=nsec), frame_id=frame)
-
-    def vec(self, v):
-        return self.t['geometry_msgs/msg/Vector3'](x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-    def quat(self, q):
-        return self.t['geometry_msgs/msg/Quaternion'](x=float(q[0]), y=float(q[1]),
-                                                      z=float(q[2]), w=float(q[3]))
-
-    def joint_state(self, t_s, names, pos, vel=None):
-        return self.t['sensor_msgs/msg/JointState'](
-            header=self.header(t_s), name=list(names), position=np.asarray(pos, dtype=float),
-            velocity=np.asarray(vel if vel is not None else [], dtype=float),
-            effort=np.zeros(0))
-
-    def odom(self, t_s, pos, q, v_world, w_world):
-        t = self.t
-        r = quaternion.matrix(q)
-        pose = t['geometry_msgs/msg/Pose'](
-            position=t['geometry_msgs/msg/Point'](x=float(pos[0]), y=float(pos[1]),
-                                                  z=float(pos[2])),
-            orientation=self.quat(q))
-        twist = t['geometry_msgs/msg/Twist'](linear=self.vec(r.T @ v_world),
-                                             angular=self.vec(r.T @ w_world))
-        return t['nav_msgs/msg/Odometry'](
-            header=self.header(t_s, ODOM_FRAME), child_frame_id=BASE_FRAME,
-            pose=t['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
-            twist=t['geometry_msgs/msg/TwistWithCovariance'](twist=twist,
-                                                             covariance=np.zeros(36)))
-
-    def tf(self, t_s, pos, q):
-        t = self.t
-        tr = t['geometry_msgs/msg/Transform'](translation=self.vec(pos), rotation=self.quat(q))
-        ts = t['geometry_msgs/msg/TransformStamped'](
-            header=self.header(t_s, ODOM_FRAME), child_frame_id=BASE_FRAME, transform=tr)
-        return t['tf2_msgs/msg/TFMessage'](transforms=[ts])
-
-    def imu(self, t_s, q, w_body, acc_body):
-        cov = np.zeros(9)
-        return self.t['sensor_msgs/msg/Imu'](
-            header=self.header(t_s, IMU_FRAME), orientation=self.quat(q),
-            orientation_covariance=cov, angular_velocity=self.vec(w_body),
-            angular_velocity_covariance=cov, linear_acceleration=self.vec(acc_body),
-            linear_acceleration_covariance=cov)
-
-    def image(self, t_s, rgb):
-        h, w = rgb.shape[:2]
-        return self.t['sensor_msgs/msg/Image'](
-            header=self.header(t_s, CAMERA_FRAME), height=h, width=w, encoding='rgb8',
-            is_bigendian=0, step=w * 3,
-            data=np.frombuffer(np.ascontiguousarray(rgb).tobytes(), dtype=np.uint8))
-
-    def camera_info(self, t_s, w, h, hfov):
-        k, r, p = camera_info_matrices(w, h, hfov)
-        t = self.t
-        return t['sensor_msgs/msg/CameraInfo'](
-            header=self.header(t_s, CAMERA_FRAME), height=h, width=w,
-            distortion_model='plumb_bob', d=np.zeros(5), k=np.array(k), r=np.array(r),
-            p=np.array(p), binning_x=0, binning_y=0,
-            roi=t['sensor_msgs/msg/RegionOfInterest'](x_offset=0, y_offset=0, height=0,
-                                                      width=0, do_rectify=False))
+    def close(self):
+        """Close the bag; the metadata in the MCAP file and metadata.yaml say jazzy."""
+        storage_close = self.storage.close
+        self.storage.close = lambda version, meta: storage_close(version, _jazzy(meta))
+        super().close()
+        meta = pathlib.Path(self.metapath)
+        meta.write_text(_jazzy(meta.read_text('utf8')), 'utf8')
 
 
-def _indices(t, rate_hz):
-    """Sample indices at about rate_hz (every k-th sample)."""
-    if t.size < 2:
-        return np.arange(t.size)
-    dt = float(t[1] - t[0])
-    every = max(1, int(round(1.0 / (rate_hz * dt))))
-    return np.arange(0, t.size, every)
+def _jazzy(text):
+    return text.replace('ros_distro: rosbags', f'ros_distro: {ROS_DISTRO}')
 
 
-def write_bag(result, path, namespace='snake'):
+def _full(namespace, topic):
+    if topic.startswith('/'):
+        return topic
+    ns = namespace.strip('/')
+    return f'/{ns}/{topic}' if ns else f'/{topic}'
+
+
+def bag_events(result, types, namespace='snake'):
     """
-    Write result (an EpisodeResult) as a rosbag2 MCAP directory at path; returns topics.
+    Yield (log time ns, topic, message) of result (an EpisodeResult with topics), unsorted.
 
-    Raises rosbags.rosbag2.WriterError if path exists.
+    types: a snake_gait.messages.Types. Raises ValueError if the run kept no TopicLog.
     """
-    store = get_typestore(Stores.ROS2_JAZZY)
-    m = _Msgs(store)
-    s = result.series
+    log = result.topics
+    if log is None:
+        raise ValueError('this run kept no topics: run it with run_episode(record_topics=True)')
     sp = result.sim_params
-    t = s['t']
-    ns = '/' + namespace.strip('/') + '/' if namespace.strip('/') else '/'
-    topics = {
-        'joint_commands': 'sensor_msgs/msg/JointState',
-        'joint_states': 'sensor_msgs/msg/JointState',
-        'odom': 'nav_msgs/msg/Odometry',
-        'head/imu': 'sensor_msgs/msg/Imu',
-        'gait/state': 'sensor_msgs/msg/JointState',
-        'head_camera/image_raw': 'sensor_msgs/msg/Image',
-        'head_camera/camera_info': 'sensor_msgs/msg/CameraInfo',
-    }
-    full = {k: ns + k for k in topics}
-    full['tf'] = '/tf'
-    topics['tf'] = 'tf2_msgs/msg/TFMessage'
-    if result.frames is None:
-        for k in ('head_camera/image_raw', 'head_camera/camera_info'):
-            del topics[k]
-    writer = _open_writer(path)
+    ns = sim_msgs.stamp_ns
+    urdf = sim_msgs.ros_urdf(sp)
+    chain = Chain(urdf)
+
+    def topic(name):
+        return _full(namespace, name)
+
+    # Latched, at the start: what robot_state_publisher publishes once.
+    yield 0, topic('robot_description'), sim_msgs.string(types, urdf)
+    yield 0, '/tf_static', sim_msgs.tf_message(types, 0, chain.fixed)
+    for t_s, out in log.gait:
+        stamp = ns(t_s)
+        yield stamp, topic('joint_commands'), gait_msgs.joint_commands(types, stamp, out)
+        yield stamp, topic('gait/state'), gait_msgs.gait_state(types, stamp, out)
+    for t_s, state in log.state:
+        stamp = ns(t_s)
+        for name, msg in zip(('joint_states', 'odom', 'body/odom'),
+                             sim_msgs.state_messages(types, stamp, state)):
+            yield stamp, topic(name), msg
+        yield stamp, '/tf', types('tf2_msgs/msg/TFMessage')(
+            transforms=sim_msgs.tf_transforms(types, stamp, state, chain))
+        # robot_state_publisher: the moving joints' transforms for each joint_states.
+        positions = dict(zip(state.joint_names, state.joint_positions))
+        yield stamp, '/tf', sim_msgs.tf_message(types, stamp, chain.moving_transforms(positions))
+    for delivery_s, sample, q_cov, w_cov in log.imu:
+        yield ns(delivery_s), topic('head/imu'), sim_msgs.imu(types, ns(sample.t_s), sample,
+                                                              q_cov, w_cov)
+    if result.frames is not None:
+        for frame, t_s in zip(result.frames, result.frame_times):
+            stamp = ns(float(t_s))
+            img, info = sim_msgs.camera_messages(types, stamp, frame, sp)
+            yield stamp, topic('head_camera/image_raw'), img
+            yield stamp, topic('head_camera/camera_info'), info
+
+
+def write_bag(result, path, namespace='snake', compression='none'):
+    """
+    Write result (an EpisodeResult run with record_topics=True) as a rosbag2 MCAP at path.
+
+    compression: 'none' or 'zstd' (each message compressed, as `ros2 bag record
+    --compression-mode message --compression-format zstd`). Returns {topic: type} of the
+    topics written. Raises ValueError for a run without topics or an unknown compression,
+    rosbags.rosbag2.WriterError if path exists.
+    """
+    if compression not in COMPRESSIONS:
+        raise ValueError(f'compression = {compression!r} is not allowed: it must be one of '
+                         + ', '.join(COMPRESSIONS))
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = gait_msgs.rosbags_types(store)
+    events = sorted(((stamp, i, topic, msg) for i, (stamp, topic, msg)
+                     in enumerate(bag_events(result, types, namespace))),
+                    key=lambda e: (e[0], e[1]))
+    used = {_full(namespace, k): v for k, v in TOPICS.items()}
+    present = {e[2] for e in events}
+    writer = _JazzyWriter(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    if compression == 'zstd':
+        writer.set_compression(CompressionMode.MESSAGE, CompressionFormat.ZSTD)
     writer.open()
     try:
-        conns = {k: writer.add_connection(full[k], typ, typestore=store)
-                 for k, typ in topics.items()}
-        events = []   # (time ns, order, key, message)
-
-        def put(key, t_s, msg):
-            events.append((int(round(t_s * 1e9)), len(events), key, msg))
-
-        names = result.joint_names
-        for i in _indices(t, STATE_RATE_HZ):
-            ti = float(t[i])
-            put('joint_commands', ti, m.joint_state(ti, names, s['joint_targets'][i],
-                                                    s['joint_target_vel'][i]))
-            put('joint_states', ti, m.joint_state(ti, names, s['joint_positions'][i],
-                                                  s['joint_velocities'][i]))
-            put('odom', ti, m.odom(ti, s['head_xyz'][i], s['head_quat'][i], s['head_vel'][i],
-                                   s['head_angvel'][i]))
-            put('tf', ti, m.tf(ti, s['head_xyz'][i], s['head_quat'][i]))
-            put('gait/state', ti, m.joint_state(
-                ti, GAIT_STATE_NAMES, [s['omega'][i], s['alpha'][i], s['gamma'][i],
-                                       s['phase'][i] % (2.0 * math.pi), s['correction'][i]]))
-        for i in _indices(t, IMU_RATE_HZ):
-            ti = float(t[i])
-            put('head/imu', ti, m.imu(ti, s['head_quat'][i], s['imu_angvel'][i],
-                                      s['imu_acc'][i]))
-        if result.frames is not None:
-            for frame, ti in zip(result.frames, result.frame_times):
-                put('head_camera/image_raw', float(ti), m.image(float(ti), frame))
-                put('head_camera/camera_info', float(ti), m.camera_info(
-                    float(ti), sp.camera_width_px, sp.camera_height_px, sp.camera_hfov_rad))
-        events.sort(key=lambda e: (e[0], e[1]))
-        for stamp, _order, key, msg in events:
-            writer.write(conns[key], stamp, store.serialize_cdr(msg, topics[key]))
+        conns = {name: writer.add_connection(name, typ, typestore=store,
+                                             offered_qos_profiles=qos)
+                 for name, (typ, qos) in used.items() if name in present}
+        for stamp, _i, topic, msg in events:
+            writer.write(conns[topic], stamp, store.serialize_cdr(msg, msg.__msgtype__))
     finally:
         writer.close()
-    return {full[k]: v for k, v in topics.items()}
+    return {name: typ for name, (typ, _qos) in used.items() if name in present}

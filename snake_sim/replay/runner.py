@@ -672,7 +672,7 @@ def run_replay(recording, gait_params, sim_params, *, teleop_params=None,
                command_timeout_s=DEFAULT_COMMAND_TIMEOUT_S,
                extrapolation_s=DEFAULT_EXTRAPOLATION_S, start_offset_s=0.0,
                tail_s=DEFAULT_TAIL_S, duration_s=None, camera=False, command_rate_hz=None,
-               settle_cycles=1.0, gui=False, progress=None, warn=None):
+               settle_cycles=1.0, gui=False, progress=None, warn=None, record_topics=False):
     """
     Replay recording into the gait and the simulation; returns a ReplayResult.
 
@@ -683,7 +683,8 @@ def run_replay(recording, gait_params, sim_params, *, teleop_params=None,
     command_timeout_s: gait_node's command watchdog (0 disables). extrapolation_s:
     joint_commands follow their velocity for this long. camera, command_rate_hz,
     settle_cycles, gui, progress: as for run_episode. warn: callable(text) told about the
-    first of each kind of skipped message or warning. Raises ValueError for bad arguments.
+    first of each kind of skipped message or warning. record_topics: keep what the nodes
+    would publish (for the run's rosbag2). Raises ValueError for bad arguments.
     """
     from snake_sim.evaluation.episode import run_episode
     start_offset_s = in_range('start_offset_s', start_offset_s, 0.0, 1e5, unit='s')
@@ -722,6 +723,6 @@ def run_replay(recording, gait_params, sim_params, *, teleop_params=None,
     episode = run_episode(gait_params, sim_params, duration_s, camera=camera,
                           command_rate_hz=command_rate_hz, settle_cycles=settle_cycles,
                           gui=gui, real_time=gui, progress=progress, generator=driver,
-                          metrics_fn=metrics)
+                          metrics_fn=metrics, record_topics=record_topics)
     stats.after_end = len(recording.messages) - driver._feed.i
     return ReplayResult(episode, recording, stats, metrics.over, start_offset_s, settings)
