@@ -269,7 +269,7 @@ def test_the_packaged_aruco_config_loads_where_opencv_has_aruco():
         det = load_detector(path)
         assert det.kind == 'aruco' and det.params.marker_length_m == 0.10
     else:
-            with pytest.raises(RuntimeError, match='OpenCV 4.7 or later, or 4.6 with the contrib'):
+        with pytest.raises(RuntimeError, match='OpenCV 4.7 or later, or 4.6 with the contrib'):
             load_detector(path)
 
 
