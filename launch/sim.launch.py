@@ -18,14 +18,15 @@ The simulated snake: sim_node, gait_node, teleop_node, a joy node, robot_state_p
     ros2 launch snake_robot sim.launch.py
     ros2 launch snake_robot sim.launch.py gui:=true joy_config:=ps4 rviz:=false
     ros2 launch snake_robot sim.launch.py seek:=true     # + target_node, seek_node, the can
+    ros2 launch snake_robot sim.launch.py scene:=flat    # no objects (for measuring)
     ros2 launch snake_robot sim.launch.py --show-args
 
 Every node runs under `namespace` and uses relative topics, so two snakes can run side by
-side. sim_node gets config/sim.yaml, then params_file, then the gui / sim_clock
-arguments. robot_description comes from snake_description.urdf.build_urdf(n_segments), called in
-an OpaqueFunction with n_segments read from params_file (no xacro, no external command);
-the arguments and nodes both launch files share are in snake_description/launch_support.py.
-Replay recipes that switch nodes off with teleop:=false, joy:=false, gait_node:=false:
+side. sim_node gets config/sim.yaml, then params_file, then the gui / sim_clock / scene
+arguments (scene, when not given, is what those files say). robot_description comes from
+snake_description.urdf.build_urdf(n_segments), called in an OpaqueFunction with n_segments
+read from params_file (no xacro, no external command); the arguments and nodes both launch
+files share are in snake_description/launch_support.py. Replay recipes that switch nodes off with teleop:=false, joy:=false, gait_node:=false:
 docs/rosbag.md.
 """
 
@@ -41,7 +42,7 @@ from launch_ros.actions import SetParameter
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 from snake_description.launch_support import command_chain, common_arguments, description_nodes
-from snake_description.launch_support import seek_nodes
+from snake_description.launch_support import scene_default, seek_nodes
 
 PACKAGE = 'snake_robot'
 
@@ -67,6 +68,13 @@ def generate_launch_description():
             'gui', default_value='false', choices=['true', 'false'],
             description='true: open the PyBullet GUI window of sim_node (needs a display)'),
         DeclareLaunchArgument(
+            'scene', default_value=scene_default([sim_yaml, scene_yaml,
+                                                  LaunchConfiguration('params_file')]),
+            description='sim_node scene: flat (no objects) or any of cubes, cans, step, seek, '
+                        "comma separated. Default: the parameter files' (config/sim.yaml: "
+                        'cubes, 10 m ahead, which the thesis gait reaches after about 25 s; '
+                        'measure with scene:=flat)'),
+        DeclareLaunchArgument(
             'rviz', default_value='true', choices=['true', 'false'],
             description='true: start RViz with rviz/snake.rviz (odom frame, robot model, TF, '
                         'odometry, head camera)'),
@@ -81,6 +89,7 @@ def generate_launch_description():
                 'gui': ParameterValue(LaunchConfiguration('gui'), value_type=bool),
                 'publish_clock': ParameterValue(LaunchConfiguration('sim_clock'),
                                                 value_type=bool),
+                'scene': ParameterValue(LaunchConfiguration('scene'), value_type=str),
                 # The simulation is the clock source: it runs on wall time itself.
                 'use_sim_time': False,
             }],

@@ -15,8 +15,8 @@
 """
 What sim.launch.py and robot.launch.py share: arguments, the command chain, description, RViz.
 
-n_segments_from and rviz_config_for are pure; the others import launch and launch_ros when
-they are called (inside a launch), so this module imports anywhere.
+n_segments_from, scene_from and rviz_config_for are pure; the others import launch and
+launch_ros when they are called (inside a launch), so this module imports anywhere.
 """
 
 import os
@@ -39,6 +39,57 @@ def n_segments_from(params_file):
         if value is not None:
             return int(value)
     return DEFAULT_N_SEGMENTS
+
+
+def _sections_for(data, node):
+    # The ros__parameters of every section of a parameter file that applies to node.
+    for key, section in (data or {}).items():
+        name = str(key).strip('/')
+        if name in ('**', node) or name.endswith('/' + node):
+            yield (section or {}).get('ros__parameters') or {}
+
+
+def scene_from(params_files, node='sim_node'):
+    """
+    Return the scene the parameter files give node (the last file that sets it wins).
+
+    params_files: paths in the order the launch file passes them. Returns None when none
+    sets it.
+    """
+    scene = None
+    for path in params_files:
+        with open(path) as f:
+            for params in _sections_for(yaml.safe_load(f), node):
+                if 'scene' in params:
+                    scene = str(params['scene'])
+    return scene
+
+
+def scene_default(files):
+    """
+    Return a substitution: the scene the parameter files give sim_node (scene_from).
+
+    files: the paths (substitutions) sim.launch.py passes sim_node, in order; the default
+    of its `scene` argument, so that scene:=... overrides them and its absence changes
+    nothing. Raises RuntimeError, when performed, if none of them sets a scene.
+    """
+    from launch.substitution import Substitution
+    from launch.utilities import normalize_to_list_of_substitutions, perform_substitutions
+
+    class _FilesScene(Substitution):
+        def describe(self):
+            return "the scene of the parameter files (config/sim.yaml's, seek.yaml's with " \
+                   "seek:=true, params_file's if it sets one)"
+
+        def perform(self, context):
+            paths = [perform_substitutions(context, normalize_to_list_of_substitutions(f))
+                     for f in files]
+            scene = scene_from(paths)
+            if scene is None:
+                raise RuntimeError('no parameter file sets sim_node\'s scene: give scene:=...')
+            return scene
+
+    return _FilesScene()
 
 
 def rviz_config_for(path, namespace):
@@ -96,8 +147,8 @@ def common_arguments():
     """
     Return the DeclareLaunchArgument actions both launch files take, each documented.
 
-    namespace, params_file, joy_config, log_level, and the teleop / joy / gait_node switches
-    of the replay recipes (docs/rosbag.md). use_sim_time and rviz differ per file and are
+    namespace, params_file, joy_config, joy_dev, config_filepath, log_level, and the
+    teleop / joy / gait_node switches of the replay recipes (docs/rosbag.md). use_sim_time and rviz differ per file and are
     declared there.
     """
     from launch.actions import DeclareLaunchArgument
@@ -120,6 +171,16 @@ def common_arguments():
             description='teleop mapping config/teleop/<joy_config>.yaml; game_controller '
                         'runs joy game_controller_node (Xbox, PS4, PS5 alike), xbox and ps4 '
                         'run joy joy_node with the raw layout of that pad'),
+        DeclareLaunchArgument(
+            'joy_dev', default_value='0',
+            description='joystick device index of the joy node (its device_id: 0 is '
+                        '/dev/input/js0 for joy_node, the first SDL pad for '
+                        'game_controller_node), as teleop_twist_joy takes it'),
+        DeclareLaunchArgument(
+            'config_filepath', default_value='',
+            description="teleop_node's pad mapping file (your own pad, as teleop_twist_joy's "
+                        'argument of that name); empty = the packaged '
+                        'config/teleop/<joy_config>.yaml. params_file is applied after it'),
         DeclareLaunchArgument(
             'log_level', default_value='info',
             choices=['debug', 'info', 'warn', 'error', 'fatal'],
@@ -195,15 +256,23 @@ def command_chain():
     """
     Return gait_node, teleop_node and the joy node, each switchable by its launch argument.
 
-    For a GroupAction that has pushed the namespace and set use_sim_time.
+    For a GroupAction that has pushed the namespace and set use_sim_time. teleop_node takes
+    its pad mapping (config_filepath, or the packaged config/teleop/<joy_config>.yaml) first
+    and params_file after it, so a user's mapping in params_file wins; the joy node gets
+    joy_dev as its device_id.
     """
     from launch.conditions import IfCondition
     from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
     from launch.substitutions import PythonExpression
     from launch_ros.actions import Node
+    from launch_ros.parameter_descriptions import ParameterValue
     from launch_ros.substitutions import FindPackageShare
     params_file = LaunchConfiguration('params_file')
     joy_config = LaunchConfiguration('joy_config')
+    packaged_pad = PathJoinSubstitution(
+        [FindPackageShare(PACKAGE), 'config', 'teleop', [joy_config, '.yaml']])
+    pad_file = PythonExpression(["'", LaunchConfiguration('config_filepath'), "' or '",
+                                 packaged_pad, "'"])
     ros_log = ['--log-level', LaunchConfiguration('log_level')]
     joy_executable = PythonExpression(
         ["'game_controller_node' if '", joy_config, "' == 'game_controller' else 'joy_node'"])
@@ -214,15 +283,15 @@ def command_chain():
             condition=IfCondition(LaunchConfiguration('gait_node'))),
         Node(
             package=PACKAGE, executable='teleop_node', name='teleop_node', output='screen',
-            parameters=[params_file, [PathJoinSubstitution(
-                [FindPackageShare(PACKAGE), 'config', 'teleop', joy_config]), '.yaml']],
-            ros_arguments=ros_log,
+            parameters=[pad_file, params_file], ros_arguments=ros_log,
             condition=IfCondition(LaunchConfiguration('teleop'))),
         Node(
             package='joy', executable=joy_executable, output='screen',
             # joy repeats the pad state at 20 Hz, well inside teleop's joy_timeout_s; it is
             # a device driver, so it stays on wall time.
-            parameters=[params_file, {'autorepeat_rate': 20.0, 'use_sim_time': False}],
+            parameters=[params_file, {
+                'autorepeat_rate': 20.0, 'use_sim_time': False,
+                'device_id': ParameterValue(LaunchConfiguration('joy_dev'), value_type=int)}],
             ros_arguments=ros_log,
             condition=IfCondition(LaunchConfiguration('joy'))),
     ]

@@ -25,8 +25,10 @@ diagnostic_aggregator expects). All serial I/O happens on the link's own thread
 A lifecycle (managed) node: configure loads the calibration and opens the port (the
 servos hold neutral), activate forwards joint_commands, deactivate eases to neutral and
 ignores joint_commands, cleanup (and shutdown) applies on_shutdown and closes the port.
-With autostart (the default) it configures and activates itself at start, so `ros2 run`
-drives the servos at once; robot.launch.py starts it with autostart false and drives the
+Without autostart (the default) a bare `ros2 run` waits unconfigured: the port stays closed
+and nothing reaches the servos until `ros2 lifecycle set` configures and activates it. With
+autostart:=true it configures and activates itself at start, so the servos follow
+joint_commands at once; robot.launch.py starts it with autostart false and drives the
 transitions itself, like `ros2 lifecycle set`. See docs/driver.md for parameters, faults,
 the lifecycle and calibration.
 """
@@ -79,6 +81,12 @@ class DriverNode(LifecycleNode):
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 raise ConfigError(self._config_error)
             self.trigger_activate()
+        else:
+            name = self.get_fully_qualified_name()
+            self.get_logger().info(
+                f'unconfigured, port closed, servos untouched (autostart false): `ros2 '
+                f'lifecycle set {name} configure`, then `activate`; or start it with '
+                '-p autostart:=true')
 
     def _p(self, name):
         return self.get_parameter(name).value

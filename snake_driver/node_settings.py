@@ -95,9 +95,10 @@ class DriverSettings:
                                         read_only=True)
     diagnostics_rate_hz: float = field(1.0, 'diagnostics publish rate', 'Hz', 1.0 / 60.0, 20.0,
                                        read_only=True, aliases=(_PERIOD_TO_RATE,))
-    autostart: bool = field(True, 'configure and activate at start (false: wait for the '
-                            'lifecycle transitions, e.g. `ros2 lifecycle set`, as '
-                            'robot.launch.py does)', read_only=True)
+    autostart: bool = field(False, 'configure and activate at start, so the servos follow '
+                            'joint_commands at once (false: wait unconfigured, port closed, '
+                            'for the lifecycle transitions, e.g. `ros2 lifecycle set`; '
+                            'robot.launch.py sends them)', read_only=True)
 
     def __post_init__(self):
         validate(self)

@@ -131,3 +131,22 @@ def test_configure_failure_stays_unconfigured(ros, tmp_path):
     assert not _transition(ros, change, Transition.TRANSITION_CONFIGURE)
     assert _call(ros, get, GetState.Request()).current_state.id == \
         State.PRIMARY_STATE_UNCONFIGURED
+
+
+def test_a_bare_ros2_run_leaves_the_servos_alone_until_asked(ssc32, tmp_path):
+    # `ros2 run snake_robot driver_node` is this process: without autostart nothing is
+    # opened or sent; with autostart:=true it drives the servos (neutral first) at once.
+    from node_process import run_until
+    emu, port = ssc32
+    rc, out, running = run_until('snake_driver.driver_node', ['-p', f'port:={port.path}'],
+                                 tmp_path / 'bare.txt', 'unconfigured, port closed',
+                                 then_s=1.0)
+    assert running and rc == 0, out
+    assert 'ros2 lifecycle set /driver_node configure' in out
+    assert port.rx_log == []
+    rc, out, running = run_until('snake_driver.driver_node',
+                                 ['-p', f'port:={port.path}', '-p', 'autostart:=true'],
+                                 tmp_path / 'auto.txt', 'active: forwarding joint_commands',
+                                 then_s=0.5)
+    assert running and rc == 0, out
+    assert port.rx_log and emu.position_us(0) == 1500.0

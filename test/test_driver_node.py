@@ -40,7 +40,7 @@ US_PER_RAD = 572.958
 
 
 def make_node(ros, port_path, **overrides):
-    params = {'port': str(port_path), 'reconnect.min_backoff_s': 0.02,
+    params = {'port': str(port_path), 'autostart': True, 'reconnect.min_backoff_s': 0.02,
               'reconnect.max_backoff_s': 0.1, 'reply_timeout_s': 0.05,
               'diagnostics_rate_hz': 10.0, 'shutdown_timeout_s': 2.0, 'query_rate_hz': 20.0}
     params.update(overrides)
@@ -196,7 +196,7 @@ def test_too_fast_commands_are_said_once(ros, ssc32, capfd):
 def test_bad_configuration_is_refused_with_the_key(ros, tmp_path, overrides, words):
     with pytest.raises(ConfigError, match=words.replace('.', r'\.').replace('(', r'\(')):
         DriverNode(context=ros.context, parameter_overrides=[
-            Parameter(k, value=v) for k, v in {'port': str(tmp_path / 'x'),
+            Parameter(k, value=v) for k, v in {'port': str(tmp_path / 'x'), 'autostart': True,
                                                **overrides}.items()])
 
 
@@ -207,7 +207,7 @@ def test_two_joints_on_one_channel_is_refused(ros, tmp_path):
     with pytest.raises(ConfigError, match='joints.joint_2_yaw.channel = 0 is also the channel '
                                           'of joint_1_yaw'):
         DriverNode(context=ros.context, parameter_overrides=[
-            Parameter('port', value=str(tmp_path / 'x')),
+            Parameter('port', value=str(tmp_path / 'x')), Parameter('autostart', value=True),
             Parameter('calibration_file', value=str(bad))])
 
 
@@ -217,7 +217,7 @@ def test_bad_configuration_exits_1_with_one_message(tmp_path):
     t0 = time.monotonic()
     proc = subprocess.run(
         [sys.executable, '-m', 'snake_driver.driver_node', '--ros-args', '-p',
-         'protocol:=dynamixel', '-p', f'port:={tmp_path / "x"}'],
+         'protocol:=dynamixel', '-p', f'port:={tmp_path / "x"}', '-p', 'autostart:=true'],
         env=env, capture_output=True, text=True, timeout=30)
     assert proc.returncode == 1, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]

@@ -247,7 +247,7 @@ def test_fuzz_driver_node_joint_commands(ros, tmp_path):
     port = PtyPort(make_emulator('ssc32'), tmp_path / 'tty_fuzz')
     try:
         over = params(port=port.path, calibration_file=str(path), reply_timeout_s=0.05,
-                      query_rate_hz=20.0, shutdown_timeout_s=2.0)
+                      query_rate_hz=20.0, shutdown_timeout_s=2.0, autostart=True)
         node = ros.add(counting(DriverNode, '_on_command')(context=ros.context,
                                                            parameter_overrides=over))
         out = Watch(ros, JointState, 'joint_states')

@@ -177,7 +177,8 @@ def test_sim_node_rejects_a_huge_command_by_its_size_without_stalling(ros):
 # ------------------------------------------------------------------------- driver_node
 
 def make_driver(ros, port, **kw):
-    base = {'port': port, 'reconnect__min_backoff_s': 0.02, 'reply_timeout_s': 0.05,
+    base = {'port': port, 'autostart': True, 'reconnect__min_backoff_s': 0.02,
+            'reply_timeout_s': 0.05,
             'diagnostics_rate_hz': 10.0, 'shutdown_timeout_s': 2.0, 'query_rate_hz': 20.0}
     base.update(kw)
     over = [Parameter(k.replace('__', '.'), value=v) for k, v in base.items()]
@@ -193,7 +194,7 @@ def test_driver_node_refuses_a_quoted_number_in_the_calibration_naming_the_key(r
     with pytest.raises(ConfigError, match=r"defaults.servo_max_speed_rad_s = '6.0' is not "
                                           'allowed: it must be a number'):
         DriverNode(context=ros.context, parameter_overrides=params(
-            port=str(tmp_path / 'none'), calibration_file=str(path)))
+            port=str(tmp_path / 'none'), calibration_file=str(path), autostart=True))
 
 
 def test_driver_node_keeps_lx16a_pulses_inside_the_calibration_from_a_readback_outside(
