@@ -33,9 +33,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pybullet-pip</exec_depend>
-  <!-- rosbags (snake-sim's bags, snake-replay) has no rosdep key: on a ROS machine install
-       it with pip: pip install rosbags (as the user, or in a venv that sees the system
-       site packages; README.md, "ROS 2 tests"). -->
+  <!-- snake-sim's bags and snake-replay (imported only where a bag is read or written:
+       sim_node runs without it). -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- Used by the launch files. -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -35,9 +35,9 @@ RVIZ = ROOT / 'rviz' / 'snake.rviz'
 # The arguments the issue lists, each in the launch file(s) where it means something, plus
 # the node switches the replay recipes use (docs/rosbag.md).
 COMMON = {'namespace', 'params_file', 'use_sim_time', 'joy_config', 'rviz', 'log_level',
-          'teleop', 'joy', 'gait_node', 'seek'}
+          'teleop', 'joy', 'gait_node', 'seek', 'joy_dev', 'config_filepath'}
 EXPECTED_ARGUMENTS = {
-    'sim.launch.py': COMMON | {'gui', 'sim_clock'},
+    'sim.launch.py': COMMON | {'gui', 'sim_clock', 'scene'},
     'robot.launch.py': COMMON | {'port', 'protocol', 'baud', 'calibration_file'},
 }
 ISSUE_ARGUMENTS = {'namespace', 'params_file', 'use_sim_time', 'gui', 'port', 'protocol',
@@ -45,12 +45,14 @@ ISSUE_ARGUMENTS = {'namespace', 'params_file', 'use_sim_time', 'gui', 'port', 'p
 LITERAL_DEFAULTS = {
     'sim.launch.py': {'namespace': 'snake', 'use_sim_time': 'true', 'gui': 'false',
                       'joy_config': 'game_controller', 'rviz': 'true', 'log_level': 'info',
-                      'teleop': 'true', 'joy': 'true', 'gait_node': 'true', 'seek': 'false'},
+                      'teleop': 'true', 'joy': 'true', 'gait_node': 'true', 'seek': 'false',
+                      'joy_dev': '0', 'config_filepath': ''},
     'robot.launch.py': {'namespace': 'snake', 'use_sim_time': 'false', 'port': '/dev/ttyUSB0',
                         'protocol': 'ssc32', 'baud': '', 'calibration_file': '',
                         'joy_config': 'game_controller', 'rviz': 'false',
                         'log_level': 'info', 'teleop': 'true', 'joy': 'true',
-                        'gait_node': 'true', 'seek': 'false'},
+                        'gait_node': 'true', 'seek': 'false', 'joy_dev': '0',
+                        'config_filepath': ''},
 }
 EXPECTED_EXECUTABLES = {
     'sim.launch.py': {'sim_node', 'gait_node', 'teleop_node', 'target_node', 'seek_node'},
@@ -197,6 +199,31 @@ def test_launch_helpers_read_n_segments_and_rewrite_the_rviz_namespace(tmp_path)
         assert '/snake/' not in text
     finally:
         moved.unlink()
+
+
+def test_the_scene_is_the_last_parameter_file_s_that_sets_it(tmp_path):
+    from snake_description.launch_support import scene_from
+    sim, seek = str(ROOT / 'config' / 'sim.yaml'), str(ROOT / 'config' / 'seek.yaml')
+    assert scene_from([sim, sim, str(ROOT / 'config' / 'snake.yaml')]) == 'cubes'
+    assert scene_from([sim, seek]) == 'seek'
+    mine = tmp_path / 'mine.yaml'
+    mine.write_text('/snake/sim_node:\n  ros__parameters:\n    scene: cans,step\n'
+                    '/**/gait_node:\n  ros__parameters:\n    scene: nope\n')
+    assert scene_from([sim, seek, str(mine)]) == 'cans,step'
+    assert scene_from([str(ROOT / 'config' / 'snake.yaml')]) is None
+
+
+def test_teleop_takes_the_pad_file_first_and_params_file_last():
+    # ROS applies parameter files in order: the last one wins. The user's params_file must
+    # beat the packaged pad mapping (a custom mapping in it was silently overridden).
+    tree = ast.parse(SUPPORT.read_text())
+    teleop = next(n for n in _calls(tree, 'Node')
+                  if getattr(_kwarg(n, 'executable'), 'value', None) == 'teleop_node')
+    params = _kwarg(teleop, 'parameters')
+    assert [e.id for e in params.elts] == ['pad_file', 'params_file']
+    joy = next(n for n in _calls(tree, 'Node')
+               if getattr(_kwarg(n, 'package'), 'value', None) == 'joy')
+    assert 'joy_dev' in ast.unparse(_kwarg(joy, 'parameters'))
 
 
 def test_rviz_config_shows_the_snake_in_the_odom_frame():

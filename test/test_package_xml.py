@@ -32,9 +32,10 @@ ROSDEP_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'pyth
                'matplotlib': 'python3-matplotlib', 'pybullet': 'python3-pybullet-pip',
                'pybullet_data': 'python3-pybullet-pip',
                'pybullet_utils': 'python3-pybullet-pip', 'pytest': 'python3-pytest',
-               'hypothesis': 'python3-hypothesis', 'tf2_ros': 'tf2_ros_py'}
+               'hypothesis': 'python3-hypothesis', 'tf2_ros': 'tf2_ros_py',
+               'rosbags': 'python3-rosbags-pip'}
 # No rosdep key: package.xml says how to install it instead.
-DOCUMENTED = {'rosbags': 'pip install rosbags'}
+DOCUMENTED = {}
 
 
 def _imports(folders):
@@ -80,3 +81,18 @@ def test_every_ros_message_package_listed_is_used():
     for dep in _depends('exec_depend'):
         if dep.endswith('_msgs'):
             assert dep in used, f'{dep} is listed in package.xml but nothing imports it'
+
+
+def test_rosbags_comes_through_its_rosdep_key_and_no_node_imports_it_at_start():
+    # rosdep's python3-rosbags-pip (rosdistro's python.yaml, since 2023) installs it; the
+    # nodes must start without it (only bag readers and writers import it).
+    assert 'python3-rosbags-pip' in _depends('exec_depend')
+    assert 'no rosdep key' not in (ROOT / 'package.xml').read_text()
+    assert 'no rosdep key' not in (ROOT / 'README.md').read_text()
+    for path in (ROOT / 'snake_sim').rglob('*.py'):
+        top = [n for n in ast.parse(path.read_text()).body
+               if isinstance(n, (ast.Import, ast.ImportFrom))]
+        names = [a.name for n in top if isinstance(n, ast.Import) for a in n.names]
+        names += [n.module for n in top if isinstance(n, ast.ImportFrom) and n.module]
+        if any(m.split('.')[0] == 'rosbags' for m in names):
+            assert path.parent.name == 'replay', f'{path} imports rosbags at start'

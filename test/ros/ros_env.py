@@ -26,7 +26,9 @@ OK_EXIT_CODES = [0]
 BAD_OUTPUT = ('Traceback', 'RCLError', 'process has died', 'context is invalid',
               'failed to initialize wait set', 'KeyboardInterrupt',
               # config/*.yaml and the launch files give no node a parameter it lacks
-              'unknown parameter')
+              'unknown parameter',
+              # robot_state_publisher on a root link with an inertia (base_link has none)
+              'KDL does not support a root link with an inertia')
 
 
 def ros_missing():

@@ -47,17 +47,29 @@ import launch_testing.actions  # noqa: E402
 
 NS = '/snake'
 BAG_DIR = tempfile.mkdtemp(prefix='snake_ros_test_')
-# config/teleop/game_controller.yaml: deadman button 9 (LB), omega on axis 1.
-DEADMAN, OMEGA_AXIS = 9, 1
+# config/teleop/game_controller.yaml: deadman button 9 (LB), omega on axis 1. The test's
+# params_file moves the deadman to button 8: a user's mapping must win over the packaged one.
+DEADMAN, OMEGA_AXIS = 8, 1
 TWIST_ENABLE, TWIST_AXIS = 0, 1
 TWIST_SPEED_M_S = 0.2
+
+
+def _params_file():
+    # The packaged snake.yaml plus a user's own pad mapping (the deadman on button 8).
+    with open(ros_env.share_file('config', 'snake.yaml')) as f:
+        text = f.read()
+    path = os.path.join(BAG_DIR, 'my_params.yaml')
+    with open(path, 'w') as f:
+        f.write(text + f'\n/**/teleop_node:\n  ros__parameters:\n    enable_button: {DEADMAN}\n')
+    return path
 
 
 @pytest.mark.launch_test
 def generate_test_description():
     sim = IncludeLaunchDescription(
         PythonLaunchDescriptionSource(ros_env.launch_file('sim.launch.py')),
-        launch_arguments={'joy': 'false', 'rviz': 'false'}.items())
+        launch_arguments={'joy': 'false', 'rviz': 'false', 'scene': 'flat',
+                          'params_file': _params_file()}.items())
     # The stock teleop: its own Joy topic, so teleop_node does not see this pad.
     twist = launch_ros.actions.Node(
         package='teleop_twist_joy', executable='teleop_node', name='teleop_twist_joy',
@@ -282,6 +294,15 @@ class TestSimLaunch(unittest.TestCase):
         self.assertEqual(rc, 0, out)
         for bad in ros_env.BAD_OUTPUT:
             self.assertNotIn(bad, out)
+
+    def test_9a_launch_arguments_reach_the_nodes(self):
+        # scene:=flat reaches sim_node; the params_file's pad mapping beats the packaged one.
+        r = ros_env.ros2('param', 'get', f'{NS}/sim_node', 'scene', '--no-daemon',
+                         timeout=20.0, retries=2)
+        self.assertIn('flat', r.stdout)
+        r = ros_env.ros2('param', 'get', f'{NS}/teleop_node', 'enable_button', '--no-daemon',
+                         timeout=20.0, retries=2)
+        self.assertIn(str(DEADMAN), r.stdout)
 
     def test_9_ros2_control_outputs_switched_on_live(self):
         from std_msgs.msg import Float64MultiArray
