@@ -26,8 +26,8 @@ side. sim_node gets config/sim.yaml, then params_file, then the gui / sim_clock 
 arguments (scene, when not given, is what those files say). robot_description comes from
 snake_description.urdf.build_urdf(n_segments), called in an OpaqueFunction with n_segments
 read from params_file (no xacro, no external command); the arguments and nodes both launch
-files share are in snake_description/launch_support.py. Replay recipes that switch nodes off with teleop:=false, joy:=false, gait_node:=false:
-docs/rosbag.md.
+files share are in snake_description/launch_support.py. Replay recipes that switch nodes
+off with teleop:=false, joy:=false, gait_node:=false: docs/rosbag.md.
 """
 
 from launch import LaunchDescription

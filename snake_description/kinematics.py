@@ -72,6 +72,18 @@ def _floats(text: typing.Optional[str], n: int = 3) -> tuple[float, ...]:
     return tuple(float(v) for v in text.split()) if text else (0.0,) * n
 
 
+def _attr(e: typing.Optional[ET.Element], key: str, where: str) -> str:
+    value = None if e is None else e.get(key)
+    if value is None:
+        raise ValueError(f'the URDF has {where} without its {key}')
+    return value
+
+
+def _sub_attr(e: ET.Element, tag: str, key: str) -> typing.Optional[str]:
+    child = e.find(tag)
+    return None if child is None else child.get(key)
+
+
 class _Joint(typing.NamedTuple):
     name: str
     kind: str
@@ -94,20 +106,19 @@ class Chain:
         root = ET.fromstring(urdf)
         self.joints: list[_Joint] = []
         for e in root.findall('joint'):     # direct children only (not ros2_control's)
+            name = _attr(e, 'name', 'a joint')
             kind = e.get('type', '')
             if kind not in ('fixed', 'revolute', 'continuous'):
-                raise ValueError(f'joint {e.get("name")!r}: type {kind!r} is not supported '
+                raise ValueError(f'joint {name!r}: type {kind!r} is not supported '
                                  '(fixed, revolute, continuous)')
-            o = e.find('origin')
-            xyz = _floats(o.get('xyz') if o is not None else None)
-            rpy = _floats(o.get('rpy') if o is not None else None)
-            a = e.find('axis')
-            axis = np.array(_floats(a.get('xyz') if a is not None else '1 0 0'))
-            self.joints.append(_Joint(e.get('name', ''), kind, e.find('parent').get('link'),
-                                      e.find('child').get('link'),
-                                      _homogeneous(_rpy_matrix(*rpy), xyz),
-                                      axis / np.linalg.norm(axis)))
-        links = [e.get('name') for e in root.findall('link')]
+            xyz = _floats(_sub_attr(e, 'origin', 'xyz'))
+            rpy = _floats(_sub_attr(e, 'origin', 'rpy'))
+            axis = np.array(_floats(_sub_attr(e, 'axis', 'xyz') or '1 0 0'))
+            self.joints.append(_Joint(
+                name, kind, _attr(e.find('parent'), 'link', f'joint {name!r}: a parent'),
+                _attr(e.find('child'), 'link', f'joint {name!r}: a child'),
+                _homogeneous(_rpy_matrix(*rpy), xyz), axis / np.linalg.norm(axis)))
+        links = [_attr(e, 'name', 'a link') for e in root.findall('link')]
         children = {j.child for j in self.joints}
         roots = [n for n in links if n not in children]
         if len(roots) != 1 or len(children) != len(self.joints):
@@ -115,10 +126,9 @@ class Chain:
         self.root = roots[0]
         self.centres: dict[str, np.ndarray] = {}
         for e in root.findall('link'):
-            o = e.find('inertial/origin')
             if e.find('inertial') is not None:
-                self.centres[e.get('name')] = np.array(
-                    _floats(o.get('xyz') if o is not None else None))
+                self.centres[_attr(e, 'name', 'a link')] = np.array(
+                    _floats(_sub_attr(e, 'inertial/origin', 'xyz')))
         self.segment_links = list(segment_links) or sorted(
             (n for n in links if n.startswith('segment_')), key=lambda n: int(n.split('_')[1]))
         # Parents before children, so that one pass composes the tree.
@@ -153,7 +163,7 @@ class Chain:
 
     def link_poses(self, positions: typing.Mapping[str, float]) -> dict[str, np.ndarray]:
         """Return every link's 4x4 pose in the root's frame at joint positions (rad, by name)."""
-        poses = {self.root: np.eye(4)}
+        poses: dict[str, np.ndarray] = {self.root: np.eye(4)}
         for j in self.joints:
             poses[j.child] = poses[j.parent] @ self._local(j, positions)
         return poses

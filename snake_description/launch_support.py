@@ -86,7 +86,7 @@ def scene_default(files):
                      for f in files]
             scene = scene_from(paths)
             if scene is None:
-                raise RuntimeError('no parameter file sets sim_node\'s scene: give scene:=...')
+                raise RuntimeError("no parameter file sets sim_node's scene: give scene:=...")
             return scene
 
     return _FilesScene()
@@ -148,8 +148,8 @@ def common_arguments():
     Return the DeclareLaunchArgument actions both launch files take, each documented.
 
     namespace, params_file, joy_config, joy_dev, config_filepath, log_level, and the
-    teleop / joy / gait_node switches of the replay recipes (docs/rosbag.md). use_sim_time and rviz differ per file and are
-    declared there.
+    teleop / joy / gait_node switches of the replay recipes (docs/rosbag.md). use_sim_time
+    and rviz differ per file and are declared there.
     """
     from launch.actions import DeclareLaunchArgument
     from launch.substitutions import PathJoinSubstitution

@@ -43,17 +43,16 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 
 from snake_gait.callback_guard import CallbackGuard
-from snake_gait.messages import rclpy_types, time_msg
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_joint_targets
+from snake_gait.messages import rclpy_types, time_msg
 from snake_gait.node_support import FieldParameters, run_node
+from snake_sim import messages
 from snake_sim.evaluation.episode import SeriesRecorder
 from snake_sim.evaluation.report import write_json
 from snake_sim.physics.params import SimNodeSettings, SimParams
 from snake_sim.physics.sensors import advance, CommandFollower, ImuModel
 from snake_sim.physics.sim import SnakeSim
-from snake_sim import messages
-from snake_sim.messages import BASE_FRAME, BODY_FRAME, ODOM_FRAME
 
 try:  # tf2_msgs is a ROS package, not on PyPI: TF is skipped (with a warning) without it
     from tf2_msgs.msg import TFMessage

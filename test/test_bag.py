@@ -32,14 +32,13 @@ import pytest
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
-import yaml
-
 from snake_gait.joints import joint_names
 from snake_gait.messages import STATE_NAMES
 from snake_gait.params import GaitParams
 from snake_sim.evaluation.episode import run_episode
 from snake_sim.physics.params import SimParams
 from snake_sim.replay.bag import write_bag
+import yaml
 
 pytestmark = pytest.mark.sim
 STORE = get_typestore(Stores.ROS2_JAZZY)

@@ -13,19 +13,20 @@
 # limitations under the License.
 
 """
-sim_node's TF (odom -> base_link -> virtual_chassis), its messages against the bag's, and
-a sim_node that runs where rosbags is not installed.
+sim_node's body frame, its messages against the bag's, and sim_node without rosbags.
+
+TF odom -> base_link -> virtual_chassis and body/odom against the URDF's kinematics; the
+node's head/imu against the bag's; a sim_node that runs where rosbags is not installed.
 """
 
 import subprocess
 import sys
 
 from nav_msgs.msg import Odometry
+from node_process import run_until
 import pytest
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
-
-from node_process import run_until
 from snake_gait import quaternion
 from snake_gait.messages import rosbags_types
 from snake_sim import messages
@@ -41,7 +42,7 @@ def stamp_ns(msg):
 
 
 def bent_node(ros):
-    """A sim_node whose every yaw joint is commanded to +0.2 rad (bent left all along)."""
+    """Start a sim_node and command every yaw joint to +0.2 rad (bent left all along)."""
     node = make_node(ros, camera_enabled=False, publish_clock=True)
     pub = ros.publisher(JointState, 'joint_commands')
     names = list(node.sim.joint_names)
@@ -128,19 +129,19 @@ def test_the_node_s_imu_is_the_bag_s_imu(ros):
     assert node.sim_params.imu_orientation == 'absent'
 
 
-BLOCK_ROSBAGS = '''
+BLOCK_ROSBAGS = """
 import importlib.abc, sys
 
 
 class _NoRosbags(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
         if name == 'rosbags' or name.startswith('rosbags.'):
-            raise ModuleNotFoundError(f"No module named {name!r} (blocked by the test)")
+            raise ModuleNotFoundError(f'No module named {name!r} (blocked by the test)')
         return None
 
 
 sys.meta_path.insert(0, _NoRosbags())
-'''
+"""
 
 
 def test_sim_node_runs_where_rosbags_is_not_installed(tmp_path, monkeypatch):
