@@ -43,6 +43,7 @@ from snake_gait import quaternion
 Transform = tuple[str, str, tuple[float, float, float], tuple[float, float, float, float]]
 
 _LINE_RATIO = 1e-6     # second spread / first below this: the centres lie on a line
+_EYE = np.eye(3)
 
 
 def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -54,11 +55,6 @@ def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
-def _axis_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
-    # Rodrigues' formula for a unit axis.
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
 
 
 def _homogeneous(r: np.ndarray, p: typing.Sequence[float]) -> np.ndarray:
@@ -90,7 +86,11 @@ class _Joint(typing.NamedTuple):
     parent: str
     child: str
     origin: np.ndarray       # 4x4, parent -> joint frame at angle 0
-    axis: np.ndarray
+    axis: tuple[float, float, float]    # unit
+    xyz: tuple[float, float, float]     # the origin's translation, m
+    quat: tuple[float, float, float, float]   # the origin's rotation
+    cross: np.ndarray        # Rodrigues' K (cross-product matrix of the axis), 3x3
+    outer: np.ndarray        # axis axis^T, 3x3
 
 
 class Chain:
@@ -113,11 +113,16 @@ class Chain:
                                  '(fixed, revolute, continuous)')
             xyz = _floats(_sub_attr(e, 'origin', 'xyz'))
             rpy = _floats(_sub_attr(e, 'origin', 'rpy'))
-            axis = np.array(_floats(_sub_attr(e, 'axis', 'xyz') or '1 0 0'))
+            a = np.array(_floats(_sub_attr(e, 'axis', 'xyz') or '1 0 0'))
+            x, y, z = (float(v) for v in a / np.linalg.norm(a))
+            rot = _rpy_matrix(*rpy)
             self.joints.append(_Joint(
                 name, kind, _attr(e.find('parent'), 'link', f'joint {name!r}: a parent'),
                 _attr(e.find('child'), 'link', f'joint {name!r}: a child'),
-                _homogeneous(_rpy_matrix(*rpy), xyz), axis / np.linalg.norm(axis)))
+                _homogeneous(rot, xyz), (x, y, z), (xyz[0], xyz[1], xyz[2]),
+                quaternion.from_matrix(rot),
+                np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]),
+                np.outer((x, y, z), (x, y, z))))
         links = [_attr(e, 'name', 'a link') for e in root.findall('link')]
         children = {j.child for j in self.joints}
         roots = [n for n in links if n not in children]
@@ -147,19 +152,22 @@ class Chain:
     @property
     def fixed(self) -> list[Transform]:
         """Return (parent, child, xyz m, quat xyzw) of every fixed joint (/tf_static)."""
-        return [_transform(j.parent, j.child, j.origin) for j in self.joints
-                if j.kind == 'fixed']
+        return [(j.parent, j.child, j.xyz, j.quat) for j in self.joints if j.kind == 'fixed']
 
     def _local(self, j: _Joint, positions: typing.Mapping[str, float]) -> np.ndarray:
         if j.kind == 'fixed':
             return j.origin
         angle = float(positions.get(j.name, 0.0))
-        return j.origin @ _homogeneous(_axis_matrix(j.axis, angle), (0.0, 0.0, 0.0))
+        c, s = math.cos(angle), math.sin(angle)
+        m = j.origin.copy()     # Rodrigues: R = c I + s K + (1 - c) a a^T
+        m[:3, :3] = j.origin[:3, :3] @ (c * _EYE + s * j.cross + (1.0 - c) * j.outer)
+        return m
 
     def moving_transforms(self, positions: typing.Mapping[str, float]) -> list[Transform]:
         """Return (parent, child, xyz, quat) of every revolute joint at positions (rad)."""
-        return [_transform(j.parent, j.child, self._local(j, positions)) for j in self.joints
-                if j.kind != 'fixed']
+        return [(j.parent, j.child, j.xyz, quaternion.multiply(
+            j.quat, quaternion.from_axis_angle(j.axis, float(positions.get(j.name, 0.0)))))
+            for j in self.joints if j.kind != 'fixed']
 
     def link_poses(self, positions: typing.Mapping[str, float]) -> dict[str, np.ndarray]:
         """Return every link's 4x4 pose in the root's frame at joint positions (rad, by name)."""
@@ -213,8 +221,3 @@ def virtual_chassis(points: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.
             z = -z
     y = np.cross(z, x)
     return origin, np.column_stack([x, y, z])
-
-
-def _transform(parent: str, child: str, m: np.ndarray) -> Transform:
-    return (parent, child, (float(m[0, 3]), float(m[1, 3]), float(m[2, 3])),
-            quaternion.from_matrix(m[:3, :3]))

@@ -71,21 +71,39 @@ def matrix(q: typing.Sequence[float] | np.ndarray) -> np.ndarray:
 
 def from_matrix(m: npt.ArrayLike) -> tuple[float, float, float, float]:
     """Return the unit quaternion (x, y, z, w), w >= 0, of the 3x3 rotation matrix m."""
-    r = np.asarray(m, dtype=float)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(m, dtype=float).tolist()
     # Shepperd's method: divide by the largest of the four candidate terms (no cancellation).
-    t = (r[0, 0] + r[1, 1] + r[2, 2], r[0, 0], r[1, 1], r[2, 2])
-    k = int(np.argmax(t))
-    if k == 0:
-        s = 2.0 * math.sqrt(max(1.0 + t[0], 0.0))
-        q = ((r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, s / 4)
-    elif k == 1:
-        s = 2.0 * math.sqrt(max(1.0 + r[0, 0] - r[1, 1] - r[2, 2], 0.0))
-        q = (s / 4, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s)
-    elif k == 2:
-        s = 2.0 * math.sqrt(max(1.0 - r[0, 0] + r[1, 1] - r[2, 2], 0.0))
-        q = ((r[0, 1] + r[1, 0]) / s, s / 4, (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s)
+    trace = r00 + r11 + r22
+    big = max(trace, r00, r11, r22)
+    if big == trace:
+        s = 2.0 * math.sqrt(max(1.0 + trace, 0.0))
+        q = ((r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, s / 4)
+    elif big == r00:
+        s = 2.0 * math.sqrt(max(1.0 + r00 - r11 - r22, 0.0))
+        q = (s / 4, (r01 + r10) / s, (r02 + r20) / s, (r21 - r12) / s)
+    elif big == r11:
+        s = 2.0 * math.sqrt(max(1.0 - r00 + r11 - r22, 0.0))
+        q = ((r01 + r10) / s, s / 4, (r12 + r21) / s, (r02 - r20) / s)
     else:
-        s = 2.0 * math.sqrt(max(1.0 - r[0, 0] - r[1, 1] + r[2, 2], 0.0))
-        q = ((r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, s / 4, (r[1, 0] - r[0, 1]) / s)
+        s = 2.0 * math.sqrt(max(1.0 - r00 - r11 + r22, 0.0))
+        q = ((r02 + r20) / s, (r12 + r21) / s, s / 4, (r10 - r01) / s)
     sign = -1.0 if q[3] < 0.0 else 1.0
-    return unit(*(sign * float(c) for c in q))
+    return unit(*(sign * c for c in q))
+
+
+def multiply(a: typing.Sequence[float],
+             b: typing.Sequence[float]) -> tuple[float, float, float, float]:
+    """Return the Hamilton product a * b of quaternions (x, y, z, w): b first, then a."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+def from_axis_angle(axis: typing.Sequence[float],
+                    angle: float) -> tuple[float, float, float, float]:
+    """Return the quaternion (x, y, z, w) of a rotation by angle (rad) about a unit axis."""
+    s = math.sin(angle / 2.0)
+    return (axis[0] * s, axis[1] * s, axis[2] * s, math.cos(angle / 2.0))

@@ -16,6 +16,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from snake_gait import quaternion
@@ -39,3 +40,21 @@ def test_finite_huge_components_are_scaled_not_overflowed():
 def test_bad_quaternions_are_refused_by_name(q, text):
     with pytest.raises(ValueError, match=text):
         quaternion.unit(*q)
+
+
+def test_from_matrix_multiply_and_axis_angle_agree_with_scipy():
+    from scipy.spatial.transform import Rotation
+    rng = np.random.default_rng(7)
+    for q in Rotation.random(50, random_state=3).as_quat():
+        r = Rotation.from_quat(q).as_matrix()
+        got = quaternion.from_matrix(r)
+        assert got[3] >= 0.0
+        assert np.allclose(Rotation.from_quat(got).as_matrix(), r, atol=1e-12)
+    for _ in range(20):
+        a, b = Rotation.random(2, random_state=int(rng.integers(1000))).as_quat()
+        ab = quaternion.multiply(a, b)
+        assert np.allclose(Rotation.from_quat(ab).as_matrix(),
+                           Rotation.from_quat(a).as_matrix() @ Rotation.from_quat(b).as_matrix())
+    axis = np.array([0.0, -1.0, 0.0])
+    q = quaternion.from_axis_angle(axis, 0.7)
+    assert np.allclose(Rotation.from_quat(q).as_rotvec(), 0.7 * axis)
