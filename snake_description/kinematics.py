@@ -55,8 +55,6 @@ def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
-
-
 def _homogeneous(r: np.ndarray, p: typing.Sequence[float]) -> np.ndarray:
     m = np.eye(4)
     m[:3, :3] = r
