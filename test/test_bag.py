@@ -205,6 +205,18 @@ def test_zstd_compression_reads_back_the_same(run, tmp_path, bag):
         write_bag(run, tmp_path / 'x', compression='lz4')
 
 
+def test_a_run_whose_gait_steps_every_physics_step_records_gait_node_s_rate(tmp_path):
+    # In process without --pipeline the gait runs at 240 Hz; gait_node would send 50 Hz.
+    res = run_episode(GaitParams(), SimParams(objects=()), 1.0, record_topics=True)
+    assert res.topics.sampled_gait
+    write_bag(res, tmp_path / 'bag')
+    _c, msgs = read(tmp_path / 'bag')
+    stamps = np.array([stamp_s(m) for _t, m in msgs['/snake/joint_commands']])
+    assert len(stamps) == pytest.approx(50, abs=1)
+    assert np.diff(stamps).max() <= 0.02 + 1.0 / 240.0 + 1e-6
+    assert len(msgs['/snake/gait/state']) == len(stamps)
+
+
 def test_a_run_without_topics_says_how_to_get_them(tmp_path):
     res = run_episode(GaitParams(), SimParams(objects=()), 0.1)
     with pytest.raises(ValueError, match='record_topics=True'):
