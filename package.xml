@@ -33,9 +33,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pybullet-pip</exec_depend>
-  <!-- rosbags (snake-sim's bags, snake-replay) has no rosdep key: on a ROS machine install
-       it with pip: pip install rosbags (as the user, or in a venv that sees the system
-       site packages; README.md, "ROS 2 tests"). -->
+  <!-- snake-sim's bags and snake-replay (imported only where a bag is read or written:
+       sim_node runs without it). -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- PyAV writes the videos as H.264, which browsers play: pip install av (its wheels
        carry FFmpeg with libx264); without it they are MPEG-4 Part 2, after a warning. The
        report-page test speaks to Chromium through websocket-client: pip install

@@ -37,14 +37,14 @@ from snake_common.node_support import check_file, check_topic, FieldParameters, 
 from snake_common.node_support import ParameterFlow, run_node
 from snake_gait.correction_modes import check_correction
 from snake_gait.loop import GaitLoop, LogLine
+from snake_gait.messages import gait_state, joint_commands, rclpy_types
+from snake_gait.messages import STATE_NAMES  # noqa: F401 - gait/state's names, as before
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.params import GaitParams
 from snake_gait.ros2_control import controller_order, reorder
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-STATE_NAMES = ('omega', 'alpha', 'gamma', 'phase', 'correction', 'correction_g',
-               'correction_h', 'caterpillar_weight')
 _GAIT_FIELDS = {f.name for f in dataclasses.fields(GaitParams)}
 
 
@@ -76,6 +76,7 @@ class GaitNode(Node):
         # The rules (inputs, watchdog, IMU queue, dt, throttling) are snake_gait.loop's.
         self._loop = GaitLoop(self._params, self._settings)
         self._outputs = OutputCheck(self)
+        self._types = rclpy_types()
         ParameterFlow(self, self._fields, self._check_settings, self._apply_parameters,
                       pre=_head_correction_false_is_off)
 
@@ -168,17 +169,10 @@ class GaitNode(Node):
         self._log(tick.log)
         out = tick.output
 
-        msg = JointState()
-        msg.header.stamp = now.to_msg()
-        msg.name = list(out.names)
-        msg.position = out.positions.tolist()
-        msg.velocity = out.velocities.tolist()
-        state = JointState()
-        state.header.stamp = msg.header.stamp
-        state.name = list(STATE_NAMES)
-        state.position = [out.omega, out.alpha, out.gamma, out.phase, out.correction,
-                          out.correction_g, out.correction_h, out.caterpillar_weight]
-        # Checked at the boundary: a non-finite value is never published (one line says so).
+        # snake_gait.messages builds both, for this node and for snake-sim's bags. Checked at
+        # the boundary: a non-finite value is never published (one line says so).
+        msg = joint_commands(self._types, now.nanoseconds, out)
+        state = gait_state(self._types, now.nanoseconds, out)
         if self._outputs.finite('joint_commands', msg.name, msg.position, msg.velocity):
             self._pub_cmd.publish(msg)
             self._publish_ros2_control(msg)

@@ -75,6 +75,8 @@ class EpisodeResult:
     series: dict of numpy arrays, one row per physics step (see _SERIES; joint arrays in
     joint_names order). frames: list of (H, W, 3) uint8 RGB images (None without camera),
     frame_times: their sim times, s. metrics: see snake_sim.evaluation.metrics.compute_metrics.
+    topics: what the nodes would have published (snake_sim.evaluation.topics.TopicLog), with
+    run_episode(record_topics=True); None otherwise.
     """
 
     gait_params: object
@@ -87,6 +89,7 @@ class EpisodeResult:
     frame_times: np.ndarray | None = None
     wall_time_s: float = 0.0
     steps: int = 0
+    topics: object = None
 
     @property
     def real_time_factor(self):
@@ -99,7 +102,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 real_time=False, progress=None, on_step=None, generator=None,
                 metrics_fn=None, pipeline=False,
                 command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None,
-                actuation='ideal', actuation_phase_s=0.0, actuation_baud=0):
+                actuation='ideal', actuation_phase_s=0.0, actuation_baud=0,
+                record_topics=False):
     """
     Run the gait on the simulated snake for duration_s seconds of sim time.
 
@@ -123,8 +127,9 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     period (first at one period, as gait_node's timer); command_extrapolation_s: how long the
     servos follow a command's velocity (sim_node's parameter); actuation, actuation_phase_s,
     actuation_baud: the command path (sim_node's parameters: 'ideal', or a board through the
-    driver's chain and link, its frames at actuation_phase_s). Raises ValueError for bad
-    arguments.
+    driver's chain and link, its frames at actuation_phase_s). record_topics: keep what
+    gait_node and sim_node would publish, at their rates (result.topics, for a rosbag2).
+    Raises ValueError for bad arguments.
     """
     sp = sim_params if sim_params is not None else SimParams(n_segments=gait_params.n_segments)
     if sp.n_segments != gait_params.n_segments:
@@ -161,11 +166,18 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                                       phase_s=actuation_phase_s, baud=actuation_baud,
                                       step_s=sp.dt_s)
             tick = _PipelineTick(sim, gen, gait_params, cmd_rate, follower)
+        topics = None
+        if record_topics:
+            from snake_sim.evaluation.topics import TopicLog
+            topics = TopicLog(sp, gait_rate_hz=cmd_rate if pipeline else PIPELINE_COMMAND_RATE_HZ,
+                              imu_model=tick.imu if pipeline else None)
         done = False
         for i in range(n_steps):
             if pipeline:
                 out = tick.before_step(out)
                 if tick.ticked:
+                    if topics is not None:
+                        topics.gait_tick(tick.last_tick_s, out)
                     phase_acc += (out.phase - phase_prev + math.pi) % (2.0 * math.pi) - math.pi
                     phase_prev = out.phase
                     if on_step is not None:
@@ -174,13 +186,16 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 sensors = HeadSensors(sim.head_yaw, sim.head_yaw_rate)
                 out = gen.step(every / rate, sensors=sensors)
                 sim.set_joint_targets(out.positions, out.velocities)
+                if topics is not None:
+                    topics.gait_sample(sim.time_s, out)
                 phase_acc += (out.phase - phase_prev + math.pi) % (2.0 * math.pi) - math.pi
                 phase_prev = out.phase
                 if on_step is not None:
                     done = on_step(sim, out, gen) is True
             sim.step()
-            if pipeline:
-                tick.after_step()
+            delivered = tick.after_step() if pipeline else None
+            if topics is not None:
+                topics.after_step(sim, delivered)
             recorder.record(sim, out, phase_acc)
             if camera and sim.time_s + 1e-9 >= next_frame:
                 frames.append(sim.render_camera())
@@ -212,7 +227,7 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     metrics['real_time_factor'] = duration_s / wall if wall > 0 else None
     metrics['wall_time_s'] = wall
     return EpisodeResult(gait_params, sp, duration_s, joint_names, series, metrics, frames,
-                         frame_times, wall, n_steps)
+                         frame_times, wall, n_steps, topics)
 
 
 class _PipelineTick:
@@ -229,6 +244,7 @@ class _PipelineTick:
         self.sim = sim
         self.loop = GaitLoop(params, GaitNodeSettings(rate_hz=rate_hz), generator=gen)
         self._period_ns = int(round(1e9 / rate_hz))
+        self.last_tick_s = None        # the latest tick's time, s
         self.imu = ImuModel(sim.params)
         self.follower = follower       # the command path (snake_sim.physics.actuation)
         self.k = 1                     # the next gait tick is at k periods
@@ -246,6 +262,7 @@ class _PipelineTick:
         # step would pass its tick time.
         self.ticked = sim.time_s + self._dt > t_tick + 1e-9
         if self.ticked:
+            self.last_tick_s = t_tick
             out = self.loop.tick(t_ns).output
             # The command is for the tick's time, which lies between physics steps.
             self.follower.command(t_tick, out.positions, out.velocities)
@@ -258,8 +275,9 @@ class _PipelineTick:
         return out
 
     def after_step(self):
-        """Let the IMU model take and deliver its samples for the step just made."""
-        for s in self.imu.update(self.sim.time_s, self.sim.imu):
+        """Let the IMU model take and deliver its samples for the step just made; return them."""
+        got = self.imu.update(self.sim.time_s, self.sim.imu)
+        for s in got:
             # Stamped as sim_node stamps it (sim time, integer ns); it reaches gait_node at
             # its delivery time, never before its stamp.
             stamp_ns = int(round(s.t_s * 1e9))
@@ -268,6 +286,7 @@ class _PipelineTick:
             now_s = (sec + nanosec * 1e-9 if arrival_ns <= stamp_ns
                      else arrival_ns * 1e-9)
             self.loop.imu(sec, nanosec, s.orientation, s.angular_velocity[2], now_s)
+        return got
 
 
 def _idle_output(sim):
