@@ -42,6 +42,7 @@ from launch_ros.actions import PushRosNamespace
 from launch_ros.actions import SetParameter
 from snake_description.launch_support import command_chain, common_arguments, description_nodes
 from snake_description.launch_support import driver_actions, seek_nodes
+from snake_description.launch_support import ros2_control_arguments, ros2_control_nodes
 
 PACKAGE = 'snake_robot'
 
@@ -76,13 +77,14 @@ def generate_launch_description():
             'rviz', default_value='false', choices=['true', 'false'],
             description='true: start RViz with rviz/snake.rviz, fixed frame base_link (robot '
                         'model from joint_states, TF)'),
-    ]
+    ] + ros2_control_arguments()
     robot = GroupAction([
         PushRosNamespace(LaunchConfiguration('namespace')),
         SetParameter(name='use_sim_time', value=LaunchConfiguration('use_sim_time')),
         OpaqueFunction(function=driver_actions),
         *command_chain(),
         *seek_nodes(),
+        OpaqueFunction(function=ros2_control_nodes),
         # The real robot has no odom frame: RViz shows it from base_link.
         OpaqueFunction(function=description_nodes, kwargs={'fixed_frame': 'base_link'}),
     ])

@@ -41,6 +41,7 @@ from launch_ros.actions import SetParameter
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 from snake_description.launch_support import command_chain, common_arguments, description_nodes
+from snake_description.launch_support import ros2_control_arguments, ros2_control_nodes
 from snake_description.launch_support import seek_nodes
 
 PACKAGE = 'snake_robot'
@@ -70,7 +71,7 @@ def generate_launch_description():
             'rviz', default_value='true', choices=['true', 'false'],
             description='true: start RViz with rviz/snake.rviz (odom frame, robot model, TF, '
                         'odometry, head camera)'),
-    ]
+    ] + ros2_control_arguments()
     robot = GroupAction([
         PushRosNamespace(LaunchConfiguration('namespace')),
         # Applies to every node below; nodes that own a clock override it.
@@ -88,5 +89,6 @@ def generate_launch_description():
         *command_chain(),
         *seek_nodes(),
         OpaqueFunction(function=description_nodes),
+        OpaqueFunction(function=ros2_control_nodes),
     ])
     return LaunchDescription(arguments + [robot])

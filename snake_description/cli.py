@@ -17,13 +17,14 @@ snake-urdf: print (or write) the snake's URDF, the one sim_node and RViz use.
 
     snake-urdf                       # 9 segments, to standard output
     snake-urdf --n-segments 12 --out urdf/snake.urdf
+    snake-urdf --ros2-control topic   # + a <ros2_control> block (TopicBasedSystem, /snake/...)
 """
 
 import argparse
 import math
 import sys
 
-from snake_description.urdf import build_urdf
+from snake_description.urdf import build_urdf, ROS2_CONTROL_HARDWARE
 from snake_gait.cli_support import in_degrees, run_main
 
 
@@ -41,6 +42,14 @@ def _main(argv):
     ap.add_argument('--joint-limit', type=float, default=90.0, help='+- deg, both axes')
     ap.add_argument('--no-sensor-frames', action='store_true',
                     help='leave out the head camera and IMU frames')
+    ap.add_argument('--ros2-control', choices=sorted(ROS2_CONTROL_HARDWARE), default=None,
+                    help='add a <ros2_control> block for every joint with this hardware: '
+                         'topic (topic_based_ros2_control/TopicBasedSystem), '
+                         'joint_state_topic (JointStateTopicSystem, stock Jazzy), '
+                         'mock (mock_components/GenericSystem)')
+    ap.add_argument('--namespace', default='snake',
+                    help="the snake's ROS namespace: the topic-based hardware's topics are "
+                         '/<namespace>/joint_commands and /<namespace>/joint_states')
     ap.add_argument('--out', default='-', help='file to write (default: standard output)')
     args = ap.parse_args(argv)
     try:
@@ -48,7 +57,9 @@ def _main(argv):
                           segment_length_m=min(0.10, args.spacing),
                           segment_mass_kg=args.segment_mass,
                           joint_limit_rad=math.radians(args.joint_limit),
-                          sensor_frames=not args.no_sensor_frames)
+                          sensor_frames=not args.no_sensor_frames,
+                          ros2_control=args.ros2_control,
+                          ros2_control_topics=ros2_control_topics(args.namespace))
     except ValueError as e:
         ap.error(in_degrees(e, {'joint_limit_rad': '--joint-limit'}))
     if args.out == '-':
@@ -62,6 +73,12 @@ def _main(argv):
                          f'({e.strerror or e})\n')
         return 1
     return 0
+
+
+def ros2_control_topics(namespace):
+    """Return the absolute (joint_commands, joint_states) topics of a snake in namespace."""
+    prefix = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return f'{prefix}/joint_commands', f'{prefix}/joint_states'
 
 
 if __name__ == '__main__':

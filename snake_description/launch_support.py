@@ -72,7 +72,7 @@ def description_nodes(context, fixed_frame=None):
     from snake_description.urdf import build_urdf
 
     params_file = LaunchConfiguration('params_file').perform(context)
-    urdf = build_urdf(n_segments=n_segments_from(params_file))
+    urdf = build_urdf(n_segments=n_segments_from(params_file), **_ros2_control_urdf(context))
     log_level = LaunchConfiguration('log_level').perform(context)
     actions = [Node(
         package='robot_state_publisher', executable='robot_state_publisher',
@@ -90,6 +90,17 @@ def description_nodes(context, fixed_frame=None):
             package='rviz2', executable='rviz2', name='rviz2', output='screen',
             arguments=arguments, ros_arguments=['--log-level', log_level]))
     return actions
+
+
+def _ros2_control_urdf(context):
+    # build_urdf's ros2_control arguments for the launch arguments (none without them).
+    from launch.substitutions import LaunchConfiguration
+    if LaunchConfiguration('ros2_control').perform(context) != 'true':
+        return {}
+    from snake_description.cli import ros2_control_topics
+    return {'ros2_control': LaunchConfiguration('ros2_control_hardware').perform(context),
+            'ros2_control_topics': ros2_control_topics(
+                LaunchConfiguration('namespace').perform(context))}
 
 
 def common_arguments():
@@ -207,10 +218,11 @@ def command_chain():
     ros_log = ['--log-level', LaunchConfiguration('log_level')]
     joy_executable = PythonExpression(
         ["'game_controller_node' if '", joy_config, "' == 'game_controller' else 'joy_node'"])
+    gait_params, gait_remaps = gait_ros2_control_parameters()
     return [
         Node(
             package=PACKAGE, executable='gait_node', name='gait_node', output='screen',
-            parameters=[params_file], ros_arguments=ros_log,
+            parameters=gait_params, remappings=gait_remaps, ros_arguments=ros_log,
             condition=IfCondition(LaunchConfiguration('gait_node'))),
         Node(
             package=PACKAGE, executable='teleop_node', name='teleop_node', output='screen',
@@ -252,3 +264,114 @@ def seek_nodes():
              parameters=params, ros_arguments=ros_log,
              condition=IfCondition(LaunchConfiguration('seek'))),
     ]
+
+
+def ros2_control_arguments():
+    """Return the DeclareLaunchArgument actions of the ros2_control mode (both launch files)."""
+    from launch.actions import DeclareLaunchArgument
+    from launch.substitutions import PathJoinSubstitution
+    from launch_ros.substitutions import FindPackageShare
+    return [
+        DeclareLaunchArgument(
+            'ros2_control', default_value='false', choices=['true', 'false'],
+            description='true: the snake behind ros2_control (docs/ros2_control.md): the URDF '
+                        'gets a <ros2_control> block, ros2_control_node and the spawners run, '
+                        'gait_node feeds forward_position_controller and '
+                        'forward_velocity_controller, and the hardware talks to sim_node or '
+                        'driver_node on joint_commands and joint_states'),
+        DeclareLaunchArgument(
+            'ros2_control_hardware', default_value='topic',
+            # snake_description.urdf.ROS2_CONTROL_HARDWARE (test_launch_files checks it)
+            choices=['joint_state_topic', 'mock', 'topic'],
+            description='the <ros2_control> hardware: topic (topic_based_ros2_control/'
+                        'TopicBasedSystem, the bench), joint_state_topic (joint_state_topic_'
+                        'hardware_interface/JointStateTopicSystem, stock Jazzy), mock '
+                        '(mock_components/GenericSystem: no robot follows)'),
+        DeclareLaunchArgument(
+            'controllers_file',
+            default_value=PathJoinSubstitution([FindPackageShare(PACKAGE), 'config',
+                                                'ros2_controllers.yaml']),
+            description='ros2_control: the controllers YAML of controller_manager (and '
+                        "gait_node's /**/gait_node section); its joint lists are rewritten "
+                        'for the n_segments of params_file'),
+    ]
+
+
+def controllers_for(path, n_segments):
+    """
+    Return a controllers YAML whose joint lists are n_segments' joints (a temp copy if needed).
+
+    Every `joints` list of a /**/<controller> section is set to snake_gait.joints.joint_names
+    (the gait's order); the file as given when it already is.
+    """
+    from snake_gait.joints import joint_names
+    with open(path) as f:
+        data = yaml.safe_load(f) or {}
+    names = joint_names(n_segments)
+    changed = False
+    for section in data.values():
+        params = (section or {}).get('ros__parameters', {}) if isinstance(section, dict) else {}
+        if isinstance(params.get('joints'), list) and params['joints'] != names:
+            params['joints'] = names
+            changed = True
+    if not changed:
+        return path
+    fd, out = tempfile.mkstemp(prefix='snake_controllers_', suffix='.yaml')
+    with os.fdopen(fd, 'w') as f:
+        yaml.safe_dump(data, f, sort_keys=False)
+    return out
+
+
+def ros2_control_nodes(context):
+    """
+    Return ros2_control_node and the spawners, if the launch argument ros2_control is true.
+
+    For an OpaqueFunction inside the namespaced group: controller_manager reads the URDF on
+    robot_description in its own namespace (the snake's, where robot_state_publisher
+    publishes it) and the controllers file; joint_state_broadcaster and the forward pair start
+    active, joint_trajectory_controller inactive (switch_controllers swaps them).
+    """
+    from launch.conditions import IfCondition
+    from launch.substitutions import LaunchConfiguration
+    from launch_ros.actions import Node
+    if not IfCondition(LaunchConfiguration('ros2_control')).evaluate(context):
+        return []
+    params_file = LaunchConfiguration('params_file').perform(context)
+    controllers = controllers_for(LaunchConfiguration('controllers_file').perform(context),
+                                  n_segments_from(params_file))
+    ros_log = ['--log-level', LaunchConfiguration('log_level').perform(context)]
+    namespace = '/' + LaunchConfiguration('namespace').perform(context).strip('/')
+    namespace = '' if namespace == '/' else namespace
+
+    def spawner(*names):
+        return Node(package='controller_manager', executable='spawner', output='screen',
+                    arguments=[*names, '--controller-manager', 'controller_manager',
+                               '--controller-manager-timeout', '60'],
+                    ros_arguments=ros_log)
+    return [
+        Node(package='controller_manager', executable='ros2_control_node',
+             name='controller_manager', output='screen', parameters=[controllers],
+             # robot_state_publisher's, with the <ros2_control> block (absolute: explicit).
+             remappings=[('robot_description', f'{namespace}/robot_description')],
+             ros_arguments=ros_log),
+        spawner('joint_state_broadcaster', 'forward_position_controller',
+                'forward_velocity_controller', '--activate-as-group'),
+        spawner('joint_trajectory_controller', '--inactive'),
+    ]
+
+
+def gait_ros2_control_parameters():
+    """
+    Return gait_node's parameter files and remapping for the launch argument ros2_control.
+
+    (params_file, then the controllers file's /**/gait_node section when ros2_control is true:
+    the forward topics and controller_manager), and joint_commands -> gait/joint_commands when
+    true: the hardware publishes joint_commands then.
+    """
+    from launch.substitutions import LaunchConfiguration, PythonExpression
+    on = LaunchConfiguration('ros2_control')
+    second = PythonExpression(["'", LaunchConfiguration('controllers_file'), "' if '", on,
+                               "' == 'true' else '", LaunchConfiguration('params_file'), "'"])
+    topic = PythonExpression(["'gait/joint_commands' if '", on,
+                              "' == 'true' else 'joint_commands'"])
+    return [LaunchConfiguration('params_file'), second], [('joint_commands', topic)]

@@ -36,7 +36,7 @@ The ROS version adds sensor frames fixed to the head: head_imu_link, head_camera
 import math
 from xml.sax.saxutils import quoteattr
 
-from snake_gait.joints import check_n_segments, pitch_name, yaw_name
+from snake_gait.joints import check_n_segments, joint_names, pitch_name, yaw_name
 from snake_gait.validation import in_range
 
 # The camera sits at the front of the head, a little above its centre line.
@@ -83,14 +83,18 @@ def _inertial(m, ixx, iyy, izz, x=0.0):
 def build_urdf(n_segments=9, spacing_m=0.11, segment_length_m=0.10, segment_width_m=0.06,
                segment_height_m=0.05, segment_mass_kg=0.2, joint_limit_rad=math.pi / 2.0,
                max_torque_n_m=1.0, max_speed_rad_s=6.0, sensor_frames=True,
-               wheel_visuals=True, name='snake'):
+               wheel_visuals=True, name='snake', ros2_control=None,
+               ros2_control_topics=('/snake/joint_commands', '/snake/joint_states')):
     """
     Return the URDF (a string) of an n-segment snake with a yaw and a pitch axis per joint.
 
     Lengths in m, mass in kg, the joint limit in rad (symmetric), the servo's torque and
     speed limits in N m and rad/s (written as the joints' effort and velocity limits).
     sensor_frames adds the head's camera and IMU frames (the ROS description);
-    wheel_visuals draws a wheel under each segment. Raises ValueError naming a bad argument.
+    wheel_visuals draws a wheel under each segment. ros2_control (None, or a key of
+    ROS2_CONTROL_HARDWARE) adds a <ros2_control> block for every joint (ros2_control_block);
+    ros2_control_topics are the (commands, states) topics of the topic-based hardware.
+    Raises ValueError naming a bad argument.
     """
     n = check_n_segments(n_segments)
     spacing = in_range('spacing_m', spacing_m, 0.0, 10.0, low_open=True, unit='m')
@@ -171,5 +175,65 @@ def build_urdf(n_segments=9, spacing_m=0.11, segment_length_m=0.10, segment_widt
             '    <child link="head_camera_optical_frame"/>\n'
             f'    <origin xyz="0 0 0" rpy="{_f(-math.pi / 2.0)} 0 {_f(-math.pi / 2.0)}"/>\n'
             '  </joint>\n')
+    if ros2_control is not None:
+        # The gait's order (every yaw, then every pitch): controller_joints' default.
+        joints = joint_names(n)
+        parts.append(ros2_control_block(name, joints, ros2_control, limit, speed,
+                                        ros2_control_topics))
     parts.append('</robot>\n')
     return ''.join(parts)
+
+
+# The hardware a <ros2_control> block can name: key -> (plugin, takes the two topics).
+ROS2_CONTROL_HARDWARE = {
+    # topic_based_ros2_control 0.3.0 (the bench's ros2_control layer): commands out as
+    # sensor_msgs/JointState on joint_commands_topic, state in from joint_states_topic.
+    'topic': ('topic_based_ros2_control/TopicBasedSystem', True),
+    # Its released successor on a stock Jazzy (ros-jazzy-joint-state-topic-hardware-interface,
+    # ros-controls/topic_based_hardware_interfaces): the same two parameters.
+    'joint_state_topic': ('joint_state_topic_hardware_interface/JointStateTopicSystem', True),
+    # hardware_interface's mock: follows its commands perfectly (no robot, no simulation).
+    'mock': ('mock_components/GenericSystem', False),
+}
+
+
+def ros2_control_block(name, joints, hardware, limit_rad, speed_rad_s,
+                       topics=('/snake/joint_commands', '/snake/joint_states')):
+    """
+    Return a <ros2_control> system block for joints (names, in this order).
+
+    hardware: a key of ROS2_CONTROL_HARDWARE. Every joint gets position and velocity command
+    interfaces (the velocity goes out with the position, so a follower can extrapolate between
+    commands as on joint_commands) with the URDF's limits (+-limit_rad, +-speed_rad_s), and
+    position and velocity state interfaces starting at 0. topics: (commands, states), absolute
+    names, for the topic-based hardware. Raises ValueError for an unknown hardware.
+    """
+    if hardware not in ROS2_CONTROL_HARDWARE:
+        raise ValueError(f'ros2_control = {hardware!r} is not a known hardware (known: '
+                         f'{", ".join(sorted(ROS2_CONTROL_HARDWARE))})')
+    plugin, topic_based = ROS2_CONTROL_HARDWARE[hardware]
+    text = (f'  <ros2_control name={quoteattr(name)} type="system">\n'
+            f'    <hardware>\n      <plugin>{plugin}</plugin>\n')
+    if topic_based:
+        commands, states = topics
+        text += (f'      <param name="joint_commands_topic">{commands}</param>\n'
+                 f'      <param name="joint_states_topic">{states}</param>\n')
+    else:
+        text += '      <param name="calculate_dynamics">false</param>\n'
+    text += '    </hardware>\n'
+    for jname in joints:
+        text += (f'    <joint name="{jname}">\n'
+                 f'      <command_interface name="position">\n'
+                 f'        <param name="min">{_f(-limit_rad)}</param>\n'
+                 f'        <param name="max">{_f(limit_rad)}</param>\n'
+                 f'      </command_interface>\n'
+                 f'      <command_interface name="velocity">\n'
+                 f'        <param name="min">{_f(-speed_rad_s)}</param>\n'
+                 f'        <param name="max">{_f(speed_rad_s)}</param>\n'
+                 f'      </command_interface>\n'
+                 f'      <state_interface name="position">\n'
+                 f'        <param name="initial_value">0.0</param>\n'
+                 f'      </state_interface>\n'
+                 f'      <state_interface name="velocity"/>\n'
+                 f'    </joint>\n')
+    return text + '  </ros2_control>\n'

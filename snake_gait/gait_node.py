@@ -19,8 +19,12 @@ Inputs: gait/command (sensor_msgs/JointState, named omega/alpha/gamma), cmd_vel
 (geometry_msgs/Twist), head/imu (sensor_msgs/Imu, for the feedback correction) and every
 gait setting as a parameter. Outputs: joint_commands and gait/state (sensor_msgs/JointState);
 for ros2_control, optionally (off by default) std_msgs/Float64MultiArray on
-forward_command_topic and trajectory_msgs/JointTrajectory on trajectory_topic, in the joint
-order of controller_joints (docs/gait.md, "ros2_control"). The logic is in
+forward_command_topic (positions) and forward_velocity_topic (velocities) and
+trajectory_msgs/JointTrajectory on trajectory_topic, in the joint order of controller_joints
+(docs/gait.md, "ros2_control"). With controller_manager set it asks that controller_manager
+whether forward_command_topic's controller is active; while it is not (a posture move of
+another controller), the forward topics are silent and the gait resumes from joint_states at
+the servo speed (docs/ros2_control.md). The logic is in
 snake_gait.generator and snake_gait.commands; this node only wires it up.
 """
 
@@ -28,7 +32,9 @@ import dataclasses
 import math
 
 from geometry_msgs.msg import Twist
+import numpy as np
 from rcl_interfaces.msg import ParameterType, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -59,6 +65,7 @@ _FLAG_TEXT = {
     gen_mod.JOINT_CLAMPED: 'a joint target was clamped to +-{lim:.3f} rad',
 }
 
+CONTROLLER_POLL_S = 0.2     # controller_manager set: list_controllers every this, s (wall)
 IMU_QUEUE_MAX = 256         # head/imu samples kept between two ticks (the oldest are dropped)
 _GAIT_FIELDS = {f.name for f in dataclasses.fields(GaitParams)}
 # Every name a gait parameter answers to, the old (deprecated) ones too.
@@ -113,6 +120,7 @@ class GaitNode(Node):
         self._timer = self.create_timer(1.0 / self.get_parameter('rate_hz').value,
                                         self._tick_guarded)
         self._init_ros2_control()
+        self._init_controller_watch()
         self.get_logger().info(
             f'gait_node: {self._params.n_segments} segments, {len(self._gen.names)} joints at '
             f'{self.get_parameter("rate_hz").value:g} Hz, gait {self._params.gait}, head '
@@ -160,7 +168,8 @@ class GaitNode(Node):
         self._read_cmd_vel_gains()
         self._imu_timeout = self.get_parameter('imu_timeout_s').value
         self._imu_latency = self.get_parameter('imu_latency_s').value
-        if names & {'forward_command_topic', 'trajectory_topic', 'controller_joints'}:
+        if names & {'forward_command_topic', 'forward_velocity_topic', 'trajectory_topic',
+                    'controller_joints'}:
             self._make_ros2_control_publishers()
         if 'rate_hz' in names:
             self._timer.cancel()
@@ -233,6 +242,11 @@ class GaitNode(Node):
                 f'no gait/command or cmd_vel for {self._watchdog.timeout_s:g} s: stopping '
                 '(omega -> 0)')
             self._gen.command(omega=0.0)
+        if self._resume_pending and self._joints_now is not None:
+            # Not followed (another controller moves the joints), or the first tick after:
+            # start from where the joints are, reached the gait's pose at the servo speed.
+            self._gen.resume_from(self._joints_now)
+            self._resume_pending = not self._ctrl_active
         queue, self._imu_queue = self._imu_queue, []
         samples = tuple(HeadSensors(yaw, rate, max(0.0, now_s - t)) for t, yaw, rate in queue)
         out = self._gen.step(dt, samples or None)
@@ -280,6 +294,7 @@ class GaitNode(Node):
         self._ctrl_pubs = {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         for key, msg_type in (('forward_command_topic', Float64MultiArray),
+                              ('forward_velocity_topic', Float64MultiArray),
                               ('trajectory_topic', JointTrajectory)):
             topic = self.get_parameter(key).value.strip()
             if topic:
@@ -290,9 +305,16 @@ class GaitNode(Node):
             return
         order = self._ctrl_order
         positions = reorder(cmd.position, order)
-        pub = self._ctrl_pubs.get('forward_command_topic')
-        if pub is not None:
-            pub.publish(Float64MultiArray(data=positions))
+        if self._ctrl_active:
+            # Velocities first: a controller_manager update between the two messages then
+            # sends the new velocities with the old positions (the same command re-sent),
+            # not new positions with old velocities.
+            pub = self._ctrl_pubs.get('forward_velocity_topic')
+            if pub is not None:
+                pub.publish(Float64MultiArray(data=reorder(cmd.velocity, order)))
+            pub = self._ctrl_pubs.get('forward_command_topic')
+            if pub is not None:
+                pub.publish(Float64MultiArray(data=positions))
         pub = self._ctrl_pubs.get('trajectory_topic')
         if pub is not None:
             traj = JointTrajectory()
@@ -306,6 +328,74 @@ class GaitNode(Node):
                                                                               10**9)
             traj.points = [point]
             pub.publish(traj)
+
+    # Is the forward controller active? (controller_manager set) ---------------------------
+    def _init_controller_watch(self):
+        self._ctrl_active = True          # without controller_manager: always publish
+        self._resume_pending = False
+        self._joints_now = None
+        self._cm_future = None
+        cm = self.get_parameter('controller_manager').value.strip()
+        if not cm:
+            return
+        try:
+            from controller_manager_msgs.srv import ListControllers
+        except ImportError:
+            self.get_logger().warning(
+                f'controller_manager = {cm!r}, but controller_manager_msgs is not installed: '
+                'gait_node cannot ask whether its controller is active and always publishes')
+            return
+        self._ctrl_active = False         # until the controller_manager says it is
+        self._resume_pending = True
+        self._list_request = ListControllers.Request()
+        self._cm_client = self.create_client(ListControllers, f'{cm}/list_controllers')
+        self._joint_index = {n: i for i, n in enumerate(self._gen.names)}
+        self.create_subscription(JointState, 'joint_states',
+                                 self._guard.wrap(self._on_joint_states, 'joint_states'),
+                                 qos_profile_sensor_data)
+        # Wall time: the question is about the controller_manager, not the simulation.
+        self.create_timer(CONTROLLER_POLL_S, self._guard.wrap(self._poll_controllers, 'poll'),
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _watched_controller(self):
+        # 'forward_position_controller/commands' -> 'forward_position_controller'
+        parts = self.get_parameter('forward_command_topic').value.strip().strip('/').split('/')
+        return parts[-2] if len(parts) >= 2 else parts[0]
+
+    def _on_joint_states(self, msg):
+        if len(msg.position) != len(msg.name):
+            return
+        pos = np.full(len(self._gen.names), np.nan)
+        for name, p in zip(msg.name, msg.position):
+            i = self._joint_index.get(name)
+            if i is not None:
+                pos[i] = p
+        if np.all(np.isfinite(pos)):
+            self._joints_now = pos
+
+    def _poll_controllers(self):
+        if self._cm_future is not None and not self._cm_future.done():
+            return
+        if not self._cm_client.service_is_ready():
+            return
+        self._cm_future = self._cm_client.call_async(self._list_request)
+        self._cm_future.add_done_callback(self._guard.wrap(self._on_controllers, 'poll'))
+
+    def _on_controllers(self, future):
+        result = future.result()
+        if result is None:
+            return
+        name = self._watched_controller()
+        active = any(c.name == name and c.state == 'active' for c in result.controller)
+        if active == self._ctrl_active:
+            return
+        self._ctrl_active = active
+        if active:
+            self.get_logger().info(f'{name} is active: the gait resumes from joint_states')
+        else:
+            self._resume_pending = True
+            self.get_logger().info(f'{name} is not active: forward commands paused, the gait '
+                                   'follows joint_states')
 
 
 def imu_sample(msg, now_s, timeout_s, latency_s):

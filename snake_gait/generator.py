@@ -467,6 +467,21 @@ class GaitGenerator:
             checked['gamma'] = min(max(checked['gamma'], -lim), lim)
         self._target.update(checked)
 
+    def resume_from(self, positions: typing.Sequence[float] | np.ndarray) -> None:
+        """
+        Make positions (rad, every joint in gait order) the last targets, as if sent.
+
+        For a gait whose targets were not followed for a while (another controller moved the
+        joints): the next steps start there and reach the gait's pose at the servo's speed,
+        never in one jump. Raises ValueError for a wrong length or a non-finite value.
+        """
+        pos = np.array(positions, dtype=float)
+        if pos.shape != (len(self.names),):
+            raise ValueError(f'resume_from: {pos.size} positions for {len(self.names)} joints')
+        if not np.all(np.isfinite(pos)):
+            raise ValueError('resume_from: the positions are not all finite')
+        self._last_pos = pos
+
     def step(self, dt: float,
              sensors: HeadSensors | typing.Sequence[HeadSensors] | None = None) -> GaitOutput:
         """

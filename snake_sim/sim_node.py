@@ -113,6 +113,7 @@ class SimNode(Node):
         self._imu = ImuModel(self.sim_params)
         self._index = {n: i for i, n in enumerate(self._names)}
         self._cmd_arrival = None       # node-clock seconds of the last good command
+        self._last_cmd = None          # (keys, positions, sim time) of the last command
         self._holding = False
         self._received = 0
         self._rejected = 0
@@ -233,8 +234,16 @@ class SimNode(Node):
                                       throttle_duration_sec=2.0)
             return
         vel = None if cmd.velocities is None else np.asarray(cmd.velocities, dtype=float)
-        self._follower.command(self.sim.time_s - self._command_age(msg.header.stamp),
-                               np.asarray(cmd.positions, dtype=float), vel, cmd.keys)
+        pos = np.asarray(cmd.positions, dtype=float)
+        t_cmd = self.sim.time_s - self._command_age(msg.header.stamp)
+        last = self._last_cmd
+        if last is not None and last[0] == cmd.keys and np.array_equal(last[1], pos):
+            # The same positions again: the same command re-sent (ros2_control's topic-based
+            # hardware sends its last command every controller_manager update, each stamped
+            # anew), followed from its first time, not restarted at every copy.
+            t_cmd = last[2]
+        self._last_cmd = (cmd.keys, pos, t_cmd)
+        self._follower.command(t_cmd, pos, vel, cmd.keys)
         self._cmd_arrival = self._now_s()
         self._received += 1
         if self._holding:
@@ -296,6 +305,7 @@ class SimNode(Node):
             return
         if self._now_s() - self._cmd_arrival > self._timeout:
             self._holding = True
+            self._last_cmd = None
             self.sim.hold_pose()
             self._follower.hold(self.sim.joint_positions)
             self.get_logger().warning(f'no joint_commands for {self._timeout:g} s: holding '

@@ -35,7 +35,8 @@ RVIZ = ROOT / 'rviz' / 'snake.rviz'
 # The arguments the issue lists, each in the launch file(s) where it means something, plus
 # the node switches the replay recipes use (docs/rosbag.md).
 COMMON = {'namespace', 'params_file', 'use_sim_time', 'joy_config', 'rviz', 'log_level',
-          'teleop', 'joy', 'gait_node', 'seek'}
+          'teleop', 'joy', 'gait_node', 'seek', 'ros2_control', 'ros2_control_hardware',
+          'controllers_file'}
 EXPECTED_ARGUMENTS = {
     'sim.launch.py': COMMON | {'gui', 'sim_clock'},
     'robot.launch.py': COMMON | {'port', 'protocol', 'baud', 'calibration_file'},
@@ -45,12 +46,14 @@ ISSUE_ARGUMENTS = {'namespace', 'params_file', 'use_sim_time', 'gui', 'port', 'p
 LITERAL_DEFAULTS = {
     'sim.launch.py': {'namespace': 'snake', 'use_sim_time': 'true', 'gui': 'false',
                       'joy_config': 'game_controller', 'rviz': 'true', 'log_level': 'info',
-                      'teleop': 'true', 'joy': 'true', 'gait_node': 'true', 'seek': 'false'},
+                      'teleop': 'true', 'joy': 'true', 'gait_node': 'true', 'seek': 'false',
+                      'ros2_control': 'false', 'ros2_control_hardware': 'topic'},
     'robot.launch.py': {'namespace': 'snake', 'use_sim_time': 'false', 'port': '/dev/ttyUSB0',
                         'protocol': 'ssc32', 'baud': '', 'calibration_file': '',
                         'joy_config': 'game_controller', 'rviz': 'false',
                         'log_level': 'info', 'teleop': 'true', 'joy': 'true',
-                        'gait_node': 'true', 'seek': 'false'},
+                        'gait_node': 'true', 'seek': 'false', 'ros2_control': 'false',
+                        'ros2_control_hardware': 'topic'},
 }
 EXPECTED_EXECUTABLES = {
     'sim.launch.py': {'sim_node', 'gait_node', 'teleop_node', 'target_node', 'seek_node'},
@@ -78,7 +81,7 @@ def _kwarg(call, name):
 SUPPORT = ROOT / 'snake_description' / 'launch_support.py'
 # What a launch file takes from snake_description.launch_support when it calls these.
 SHARED = ('common_arguments', 'command_chain', 'description_nodes', 'driver_actions',
-          'seek_nodes')
+          'seek_nodes', 'ros2_control_arguments', 'ros2_control_nodes')
 
 
 def _sources(path):
@@ -179,6 +182,29 @@ def test_every_joy_config_choice_has_a_teleop_file_and_the_shared_files_exist():
             assert (ROOT / 'config' / 'teleop' / f'{choice}.yaml').is_file()
     assert (ROOT / 'config' / 'snake.yaml').is_file()
     assert RVIZ.is_file()
+
+
+def test_ros2_control_hardware_choices_are_the_urdf_s_and_the_controllers_follow_n(tmp_path):
+    from snake_description import launch_support as h
+    from snake_description.urdf import ROS2_CONTROL_HARDWARE
+    from snake_gait.joints import joint_names
+    for filename in LAUNCH_FILES:
+        choices = _declared(LAUNCH_DIR / filename)[1]['ros2_control_hardware'][2]
+        assert choices == sorted(ROS2_CONTROL_HARDWARE)
+    shipped = ROOT / 'config' / 'ros2_controllers.yaml'
+    # 9 segments: the file as shipped, whose lists are the gait's 16 joints.
+    assert h.controllers_for(str(shipped), 9) == str(shipped)
+    data = yaml.safe_load(shipped.read_text())
+    lists = [s['ros__parameters']['joints'] for s in data.values()
+             if 'joints' in s['ros__parameters']]
+    assert len(lists) == 3 and all(j == joint_names(9) for j in lists)
+    # 5 segments: a copy with 8 joints in every list, the rest unchanged.
+    other = yaml.safe_load(open(h.controllers_for(str(shipped), 5)).read())
+    for key, section in data.items():
+        params = dict(section['ros__parameters'])
+        if 'joints' in params:
+            params['joints'] = joint_names(5)
+        assert other[key]['ros__parameters'] == params
 
 
 def test_launch_helpers_read_n_segments_and_rewrite_the_rviz_namespace(tmp_path):

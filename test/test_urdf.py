@@ -101,3 +101,55 @@ def test_urdf_module_needs_no_pybullet():
     # robot_state_publisher's launch file imports it where pybullet may be absent.
     assert 'pybullet' not in sys.modules or urdf.__dict__.get('pybullet') is None
     assert 'import pybullet' not in open(urdf.__file__).read()
+
+
+@pytest.mark.parametrize('hardware', sorted(urdf.ROS2_CONTROL_HARDWARE))
+def test_ros2_control_block_every_joint_with_the_urdf_limits(hardware):
+    n = 9
+    plain = urdf.build_urdf(n_segments=n)
+    text = urdf.build_urdf(n_segments=n, joint_limit_rad=1.2, max_speed_rad_s=5.0,
+                           ros2_control=hardware,
+                           ros2_control_topics=('/s/joint_commands', '/s/joint_states'))
+    root, _links, joints = parse(text)
+    # An added block: without it the URDF is the plain one.
+    assert ET.tostring(ET.fromstring(plain).find('link')) == ET.tostring(root.find('link'))
+    assert ET.fromstring(plain).find('ros2_control') is None
+    (block,) = root.findall('ros2_control')
+    assert block.get('type') == 'system' and block.get('name') == 'snake'
+    plugin, topic_based = urdf.ROS2_CONTROL_HARDWARE[hardware]
+    assert block.find('hardware/plugin').text == plugin
+    params = {p.get('name'): p.text for p in block.findall('hardware/param')}
+    if topic_based:
+        assert params == {'joint_commands_topic': '/s/joint_commands',
+                          'joint_states_topic': '/s/joint_states'}
+    # Every movable joint, in the gait's order (controller_joints' default).
+    assert [j.get('name') for j in block.findall('joint')] == joint_names(n)
+    for j in block.findall('joint'):
+        lim = joints[j.get('name')].find('limit')
+        cmd = {c.get('name'): {p.get('name'): float(p.text) for p in c.findall('param')}
+               for c in j.findall('command_interface')}
+        assert cmd == {'position': {'min': float(lim.get('lower')),
+                                    'max': float(lim.get('upper'))},
+                       'velocity': {'min': -float(lim.get('velocity')),
+                                    'max': float(lim.get('velocity'))}}
+        assert cmd['position']['max'] == pytest.approx(1.2)
+        assert cmd['velocity']['max'] == 5.0
+        states = [s.get('name') for s in j.findall('state_interface')]
+        assert states == ['position', 'velocity']
+
+
+def test_ros2_control_unknown_hardware_is_refused_with_the_choices():
+    with pytest.raises(ValueError, match="'gazebo' is not a known hardware .*mock"):
+        urdf.build_urdf(ros2_control='gazebo')
+
+
+def test_cli_ros2_control_block_with_the_namespace_topics(capsys):
+    assert urdf_cli.main(['--ros2-control', 'topic', '--namespace', 'snake2']) == 0
+    root = ET.fromstring(capsys.readouterr().out)
+    params = {p.get('name'): p.text for p in root.findall('ros2_control/hardware/param')}
+    assert params == {'joint_commands_topic': '/snake2/joint_commands',
+                      'joint_states_topic': '/snake2/joint_states'}
+    with pytest.raises(SystemExit) as e:
+        urdf_cli.main(['--ros2-control', 'gazebo'])
+    assert e.value.code == 2
+    assert 'invalid choice' in capsys.readouterr().err
