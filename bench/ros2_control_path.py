@@ -1,0 +1,246 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Benchmark: the snake behind controller_manager against the direct path, through the launch file.
+
+    source /opt/ros/jazzy/setup.bash && source /opt/ros/jazzy/loopback.sh
+    make test-ros   # or colcon build: snake_robot installed in build/ros_ws
+    source build/ros_ws/install/setup.bash
+    python3 bench/ros2_control_path.py [--modes off,tuned,feedback] [--paths direct,ros2_control]
+        [--warmup-s 20] [--measure-s 12] [--domain-id N] [--out bench_out/ros2_control]
+
+Each run is `ros2 launch snake_robot sim.launch.py rviz:=false teleop:=false joy:=false
+ros2_control:=<false|true>` (the path a user runs: sim_node on /clock in real time, gait_node
+at 50 Hz; with ros2_control, ros2_control_node with TopicBasedSystem, the spawners, the
+forward position and velocity controllers) with a params_file of config/snake.yaml plus the
+thesis gait (alpha 41.04 deg, omega 1.25 pi rad/s), the run's head_correction, no watchdog,
+and sim_node's report (no camera, flat scene, report_warmup_s, run_duration_s). Figures: the
+head yaw rate (10 Hz low-passed peak, deg/s) and the speed (m/s) from sim_node's report.json
+(simulator ground truth: the robot has no such sensor), the correction ratio x = off / mode
+in the same path; and, through controller_manager, the added command delay: each command of
+gait_node (gait/joint_commands, stamped at its tick) against the first copy the hardware sent
+on joint_commands with the same positions, by the header stamps (sim time: when the
+controller_manager's update took it) and by arrival at this script. Real time on a shared
+machine: the figures depend on its load. Prints the table; asserts nothing.
+"""
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import yaml
+
+THESIS_ALPHA_RAD = math.radians(41.04)
+THESIS_OMEGA_RAD_S = 1.25 * math.pi
+MODES = ('off', 'tuned', 'feedback')
+PATHS = ('direct', 'ros2_control')
+
+
+def _params_file(path, mode, report_path, warmup_s, measure_s):
+    from ament_index_python.packages import get_package_share_directory
+    share = get_package_share_directory('snake_robot')
+    with open(os.path.join(share, 'config', 'snake.yaml')) as f:
+        data = yaml.safe_load(f)
+    gait = data.setdefault('/**/gait_node', {}).setdefault('ros__parameters', {})
+    gait.update({'alpha': THESIS_ALPHA_RAD, 'omega': THESIS_OMEGA_RAD_S,
+                 'head_correction': mode, 'command_timeout_s': 0.0})
+    data['/**/sim_node'] = {'ros__parameters': {
+        'camera_enabled': False, 'scene': 'flat', 'command_timeout_s': 0.0,
+        'report_path': report_path, 'report_warmup_s': float(warmup_s),
+        'run_duration_s': float(warmup_s + measure_s)}}
+    with open(path, 'w') as f:
+        yaml.safe_dump(data, f)
+    return path
+
+
+class DelayProbe:
+    """gait/joint_commands against the hardware's joint_commands, matched by positions."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('ros2_control_delay_probe', context=self.context)
+        self.gait = {}          # positions -> (stamp s, arrival s)
+        self.delays = []        # (stamp difference s, arrival difference s) of first copies
+        self.copies = 0
+        self._seen = set()
+        qos = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(JointState, '/snake/gait/joint_commands',
+                                      self._on_gait, qos)
+        self.node.create_subscription(JointState, '/snake/joint_commands', self._on_hw, qos)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    @staticmethod
+    def _stamp(msg):
+        return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+    def _on_gait(self, msg):
+        self.gait[tuple(msg.position)] = (self._stamp(msg), time.monotonic())
+        if len(self.gait) > 2000:
+            for key in list(self.gait)[:1000]:
+                del self.gait[key]
+
+    def _on_hw(self, msg):
+        key = tuple(msg.position)
+        self.copies += 1
+        if key in self._seen or key not in self.gait:
+            return
+        self._seen.add(key)
+        stamp, arrival = self.gait[key]
+        self.delays.append((self._stamp(msg) - stamp, time.monotonic() - arrival))
+
+    def close(self):
+        import rclpy
+        self._stop.set()
+        self._thread.join(2.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def _stop(proc, timeout_s=30.0):
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def run(path, mode, out_dir, warmup_s, measure_s):
+    """Run one launch; return (report dict, delays list or None, copies sent)."""
+    os.makedirs(out_dir, exist_ok=True)
+    report = os.path.abspath(os.path.join(out_dir, 'report.json'))
+    if os.path.exists(report):
+        os.remove(report)
+    params = _params_file(os.path.join(out_dir, 'params.yaml'), mode, report, warmup_s,
+                          measure_s)
+    cmd = ['ros2', 'launch', 'snake_robot', 'sim.launch.py', 'rviz:=false', 'teleop:=false',
+           'joy:=false', f'ros2_control:={"true" if path == "ros2_control" else "false"}',
+           f'params_file:={params}']
+    log = open(os.path.join(out_dir, 'launch.log'), 'w')
+    probe = DelayProbe() if path == 'ros2_control' else None
+    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 90.0 + 3.0 * (warmup_s + measure_s)
+        while not os.path.exists(report):
+            if proc.poll() is not None:
+                raise RuntimeError(f'the launch exited with {proc.returncode}: see {log.name}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'no report in time: see {log.name}')
+            time.sleep(0.2)
+        time.sleep(0.5)
+        with open(report) as f:
+            data = json.load(f)
+    finally:
+        _stop(proc)
+        log.close()
+        if probe is not None:
+            probe.close()
+    if probe is None:
+        return data, None, 0
+    return data, probe.delays, probe.copies
+
+
+def _stats_ms(values):
+    v = sorted(values)
+    if not v:
+        return 'none matched'
+    pct = v[min(len(v) - 1, int(0.95 * len(v)))]
+    return (f'mean {1e3 * sum(v) / len(v):.1f}, p95 {1e3 * pct:.1f}, max {1e3 * v[-1]:.1f} '
+            f'(n {len(v)})')
+
+
+def main(argv=None):
+    """Run the paths and modes; print the table; return 0, or 1 if a run failed."""
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[1])
+    ap.add_argument('--modes', default=','.join(MODES))
+    ap.add_argument('--paths', default=','.join(PATHS))
+    ap.add_argument('--warmup-s', dest='warmup', type=float, default=20.0)
+    ap.add_argument('--measure-s', dest='measure', type=float, default=12.0)
+    ap.add_argument('--domain-id', type=int, default=None,
+                    help='ROS_DOMAIN_ID of the runs (default: the environment)')
+    ap.add_argument('--out', default='bench_out/ros2_control')
+    args = ap.parse_args(argv)
+    if args.domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    modes = [m for m in args.modes.split(',') if m]
+    paths = [p for p in args.paths.split(',') if p]
+    results = {}
+    print(f'sim.launch.py in real time, thesis gait, {args.warmup:g} s warm-up then '
+          f'{args.measure:g} s measured (sim time), ROS_DOMAIN_ID '
+          f'{os.environ.get("ROS_DOMAIN_ID", "0")}', flush=True)
+    for path in paths:
+        for mode in modes:
+            t0 = time.monotonic()
+            try:
+                data, delays, copies = run(path, mode, os.path.join(args.out, path, mode),
+                                           args.warmup, args.measure)
+            except RuntimeError as e:
+                print(f'  {path} {mode}: FAILED: {e}', flush=True)
+                return 1
+            peak = data['head_yaw_rate_deg_s']['peak']
+            speed = data['speed_m_s']
+            results[(path, mode)] = (peak, speed, delays)
+            line = (f'  {path:12s} {mode:8s} peak {peak:7.2f} deg/s  speed {speed:.4f} m/s  '
+                    f'rtf {data.get("real_time_factor") or 0:.2f}  '
+                    f'({time.monotonic() - t0:.0f} s wall)')
+            if delays is not None:
+                line += (f'\n      delay by stamp ms: {_stats_ms([d[0] for d in delays])}'
+                         f'\n      delay by arrival ms: {_stats_ms([d[1] for d in delays])}'
+                         f'; {copies} commands sent by the hardware')
+            print(line, flush=True)
+    print('\n| path | mode | peak deg/s (10 Hz) | x off | speed m/s | ratio of x to direct '
+          '| speed vs direct |')
+    print('|---|---|---|---|---|---|---|')
+    for path in paths:
+        off = results.get((path, 'off'))
+        for mode in modes:
+            peak, speed, _d = results[(path, mode)]
+            x = off[0] / peak if off and peak else None
+            direct = results.get(('direct', mode))
+            dx = None
+            if direct and path != 'direct' and results.get(('direct', 'off')) and x:
+                dx = x / (results[('direct', 'off')][0] / direct[0])
+            dv = (speed / direct[1] - 1.0) if direct and path != 'direct' else None
+            print(f'| {path} | {mode} | {peak:.2f} | {x:.1f} | {speed:.4f} | '
+                  f'{"" if dx is None else f"{100 * dx:.0f} %"} | '
+                  f'{"" if dv is None else f"{100 * dv:+.1f} %"} |' if x else
+                  f'| {path} | {mode} | {peak:.2f} | | {speed:.4f} | | |')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

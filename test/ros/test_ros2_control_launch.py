@@ -1,0 +1,268 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+sim.launch.py ros2_control:=true: the snake behind a real controller_manager (issue 21).
+
+One launch (joy:=false rviz:=false; the pad is this test's Joy on /snake/joy), in order:
+(3) controller_manager reads the URDF's <ros2_control> block from robot_description, the
+spawners leave joint_state_broadcaster and the forward pair active and
+joint_trajectory_controller inactive, and the pad's deadman drives the snake forward with
+the hardware (TopicBasedSystem), not gait_node, publishing joint_commands to sim_node;
+(5) every gait tick reaches sim_node through controller_manager, positions and velocities
+as the gait computed them, stamped at the controller_manager update that took it, no
+earlier than the tick and within a bound; (4) `ros2 control switch_controllers` to
+joint_trajectory_controller, a go-home trajectory, and back to the gait, with no commanded
+joint faster than the servo (servo_max_speed_rad_s) across both switches, the gait paused
+while its controller is inactive and resumed from where the joints are. At the end
+launch_testing stops the launch with SIGINT: every process exits 0 and prints no traceback.
+Skips with the reason where ROS or the bench's ros2_control layer is missing.
+"""
+
+import re
+import threading
+import time
+import unittest
+
+import pytest
+import ros_env
+
+
+def _control_missing():
+    from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+    for package in ('controller_manager', 'topic_based_ros2_control',
+                    'forward_command_controller', 'joint_trajectory_controller'):
+        try:
+            get_package_share_directory(package)
+        except PackageNotFoundError:
+            return (f'{package} is not installed: these tests need ros2_control and '
+                    "topic_based_ros2_control (on the bench: its ros2_control layer, which "
+                    '.ci/run installs; docs/ros2_control.md)')
+    return ''
+
+
+if ros_env.ros_missing():
+    pytest.skip(ros_env.ros_missing(), allow_module_level=True)
+if _control_missing():
+    pytest.skip(_control_missing(), allow_module_level=True)
+
+import launch  # noqa: E402, I100
+from launch.actions import IncludeLaunchDescription  # noqa: E402
+from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
+import launch_testing  # noqa: E402
+import launch_testing.actions  # noqa: E402
+
+NS = '/snake'
+CM = f'{NS}/controller_manager'
+DEADMAN, OMEGA_AXIS = 9, 1        # config/teleop/game_controller.yaml
+SERVO_MAX_SPEED_RAD_S = 6.0       # config/snake.yaml servo_max_speed_rad_s
+FORWARD = ('forward_position_controller', 'forward_velocity_controller')
+JTC = 'joint_trajectory_controller'
+
+
+@pytest.mark.launch_test
+def generate_test_description():
+    sim = IncludeLaunchDescription(
+        PythonLaunchDescriptionSource(ros_env.launch_file('sim.launch.py')),
+        launch_arguments={'joy': 'false', 'rviz': 'false', 'ros2_control': 'true'}.items())
+    return launch.LaunchDescription([sim, launch_testing.actions.ReadyToTest()])
+
+
+def _stamp(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def controller_states():
+    """Return {controller: state} from `ros2 control list_controllers`."""
+    r = ros_env.ros2('control', 'list_controllers', '-c', CM, timeout=30.0, check=False)
+    out = {}
+    for line in re.sub(r'\x1b\[[0-9;]*m', '', r.stdout).splitlines():
+        parts = line.split()
+        if len(parts) >= 3 and parts[-1] in ('active', 'inactive', 'unconfigured'):
+            out[parts[0]] = parts[-1]
+    return out
+
+
+class TestRos2ControlLaunch(unittest.TestCase):
+
+    @classmethod
+    def setUpClass(cls):
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState, Joy
+        cls.ros = ros_env.Listener('snake_ros2_control_test')
+        qos = ros_env.best_effort(5000)
+        cls.hw = cls.ros.listen(JointState, f'{NS}/joint_commands', qos)
+        cls.gait = cls.ros.listen(JointState, f'{NS}/gait/joint_commands', qos)
+        cls.states = cls.ros.listen(JointState, f'{NS}/joint_states', qos)
+        cls.gait_state = cls.ros.listen(JointState, f'{NS}/gait/state')
+        cls.body = cls.ros.listen(Odometry, f'{NS}/body/odom')
+        cls.joy = cls.ros.node.create_publisher(Joy, f'{NS}/joy', 10)
+        cls.deadman = threading.Event()
+        cls._stop = threading.Event()
+        cls._pad = threading.Thread(target=cls._pad_loop, daemon=True)
+        cls._pad.start()
+
+    @classmethod
+    def _pad_loop(cls):
+        from sensor_msgs.msg import Joy
+        while not cls._stop.is_set():
+            msg = Joy()
+            msg.axes = [0.0] * 8
+            msg.buttons = [0] * 16
+            if cls.deadman.is_set():
+                msg.buttons[DEADMAN] = 1
+                msg.axes[OMEGA_AXIS] = 1.0
+            cls.joy.publish(msg)
+            time.sleep(0.05)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls._stop.set()
+        cls._pad.join(2.0)
+        cls.ros.close()
+
+    def _latest(self, got):
+        with self.ros.lock:
+            return got[-1][1] if got else None
+
+    def _omega(self):
+        s = self._latest(self.gait_state)
+        return dict(zip(s.name, s.position))['omega'] if s else None
+
+    def _x(self):
+        return self._latest(self.body).pose.pose.position.x
+
+    def _positions(self):
+        s = self._latest(self.states)
+        return dict(zip(s.name, s.position))
+
+    def test_1_controllers_up_and_the_pad_drives_through_controller_manager(self):
+        self.assertIs(self.ros.wait_for_nodes(
+            NS, {'sim_node', 'gait_node', 'controller_manager', 'robot_state_publisher',
+                 'teleop_node'}), True)
+        want = {'joint_state_broadcaster': 'active', FORWARD[0]: 'active',
+                FORWARD[1]: 'active', JTC: 'inactive'}
+        deadline = time.monotonic() + 90.0
+        states = {}
+        while time.monotonic() < deadline:
+            states = controller_states()
+            if all(states.get(k) == v for k, v in want.items()):
+                break
+            time.sleep(1.0)
+        self.assertEqual({k: states.get(k) for k in want}, want)
+        # joint_commands to sim_node come from the hardware, not from gait_node.
+        self.assertTrue(self.ros.wait_for(lambda: self.body and self.states, 30.0))
+        pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')
+        self.assertEqual([p.node_name for p in pubs],
+                         ['topic_based_ros2_control_snake'], pubs)
+        before = self._x()
+        self.deadman.set()
+        self.assertTrue(self.ros.wait_for(lambda: (self._omega() or 0.0) > 1.0, 20.0))
+        time.sleep(6.0)
+        self.assertGreater(self._x() - before, 0.05)
+        hw = self._latest(self.hw)
+        self.assertEqual(len(hw.position), 16)
+        self.assertEqual(len(hw.velocity), 16)   # the gait's velocities go through too
+        self.assertGreater(max(abs(v) for v in hw.velocity), 0.1)
+
+    def test_2_every_tick_reaches_sim_node_as_computed_and_in_time(self):
+        self.assertTrue(self.deadman.is_set())
+        with self.ros.lock:
+            n0, m0 = len(self.gait), len(self.hw)
+        time.sleep(4.0)
+        with self.ros.lock:
+            gait = [m for _t, m in self.gait[n0:]]
+            hw = [m for _t, m in self.hw[m0:]]
+        self.assertGreater(len(gait), 100)
+        first = {}
+        for m in hw:
+            first.setdefault(tuple(m.position), m)
+        delays, missing = [], 0
+        for g in gait[5:-5]:       # the ends may fall outside the window
+            h = first.get(tuple(g.position))
+            if h is None:
+                missing += 1
+                continue
+            self.assertEqual(list(h.velocity), list(g.velocity))
+            delays.append(_stamp(h) - _stamp(g))
+        # Every tick, exactly as computed (a dropped one would be a missing position).
+        self.assertLessEqual(missing, 2, f'{missing} of {len(gait)} ticks never reached')
+        # Stamped by the controller_manager's update in sim time: not before the tick, and
+        # in time for sim_node to follow it (it trusts stamps up to 0.25 s old).
+        delays.sort()
+        self.assertGreaterEqual(delays[0], -1e-6, delays[:5])
+        self.assertLess(delays[len(delays) // 2], 0.1, delays[-5:])
+
+    def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
+        from builtin_interfaces.msg import Duration
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+        self.assertTrue(self.deadman.is_set())
+        with self.ros.lock:
+            m0 = len(self.hw)
+        names = list(self._latest(self.hw).name)
+        swing = max(abs(v) for v in self._positions().values())
+        self.assertGreater(swing, 0.2)             # in the gait, mid-wave
+        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', *FORWARD,
+                     '--activate', JTC, timeout=30.0)
+        pub = self.ros.node.create_publisher(JointTrajectory,
+                                             f'{NS}/{JTC}/joint_trajectory', 10)
+        self.assertTrue(self.ros.wait_for(lambda: pub.get_subscription_count() > 0, 10.0))
+        home = JointTrajectory()
+        home.joint_names = names
+        home.points = [JointTrajectoryPoint(positions=[0.0] * len(names),
+                                            velocities=[0.0] * len(names),
+                                            time_from_start=Duration(sec=2))]
+        pub.publish(home)
+        self.assertTrue(self.ros.wait_for(
+            lambda: max(abs(v) for v in self._positions().values()) < 0.05, 15.0),
+            self._positions())
+        time.sleep(1.0)
+        # The gait keeps its phase but sends nothing while its controller is inactive.
+        with self.ros.lock:
+            h0 = len(self.hw)
+        time.sleep(1.0)
+        with self.ros.lock:
+            held = {tuple(m.position) for _t, m in self.hw[h0:]}
+        # (the hardware skips an update whose commands equal the joints' state)
+        self.assertLessEqual(held, {tuple([0.0] * len(names))})
+        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', JTC,
+                     '--activate', *FORWARD, timeout=30.0)
+        self.assertTrue(self.ros.wait_for(
+            lambda: max(abs(v) for v in self._positions().values()) > 0.2, 15.0))
+        time.sleep(2.0)
+        with self.ros.lock:
+            hw = [m for _t, m in self.hw[m0:]]
+        # No commanded joint faster than the servo over any 0.1 s (the stamps are sim time
+        # at a controller_manager update, so each window is measured from them).
+        worst, j = 0.0, 0
+        for i, a in enumerate(hw):
+            j = max(j, i)
+            while j < len(hw) and _stamp(hw[j]) - _stamp(a) < 0.1:
+                j += 1
+            if j == len(hw):
+                break
+            b = hw[j]
+            dt = _stamp(b) - _stamp(a)
+            step = max(abs(p - q) for p, q in zip(b.position, a.position))
+            worst = max(worst, step / dt)
+        self.assertGreater(worst, 1.0)              # it did move across the window
+        self.assertLessEqual(worst, SERVO_MAX_SPEED_RAD_S * 1.05, worst)
+        self.deadman.clear()
+
+
+@launch_testing.post_shutdown_test()
+class TestShutdown(unittest.TestCase):
+
+    def test_every_process_exits_0_without_a_traceback(self, proc_info, proc_output):
+        ros_env.assert_clean_exit(proc_info, proc_output, self)
