@@ -19,7 +19,8 @@ Benchmark: the snake behind controller_manager against the direct path, through 
     make test-ros   # or colcon build: snake_robot installed in build/ros_ws
     source build/ros_ws/install/setup.bash
     python3 bench/ros2_control_path.py [--modes off,tuned,feedback] [--paths direct,ros2_control]
-        [--warmup-s 20] [--measure-s 12] [--domain-id N] [--out bench_out/ros2_control]
+        [--warmup-s 20] [--measure-s 12] [--update-rate HZ] [--domain-id N]
+        [--out bench_out/ros2_control]
 
 Each run is `ros2 launch snake_robot sim.launch.py rviz:=false teleop:=false joy:=false
 ros2_control:=<false|true>` (the path a user runs: sim_node on /clock in real time, gait_node
@@ -43,7 +44,6 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 
@@ -139,7 +139,18 @@ def _stop(proc, timeout_s=30.0):
         proc.wait()
 
 
-def run(path, mode, out_dir, warmup_s, measure_s):
+def _controllers_file(path, update_rate):
+    from ament_index_python.packages import get_package_share_directory
+    share = get_package_share_directory('snake_robot')
+    with open(os.path.join(share, 'config', 'ros2_controllers.yaml')) as f:
+        data = yaml.safe_load(f)
+    data['/**/controller_manager']['ros__parameters']['update_rate'] = int(update_rate)
+    with open(path, 'w') as f:
+        yaml.safe_dump(data, f, sort_keys=False)
+    return path
+
+
+def run(path, mode, out_dir, warmup_s, measure_s, update_rate=None):
     """Run one launch; return (report dict, delays list or None, copies sent)."""
     os.makedirs(out_dir, exist_ok=True)
     report = os.path.abspath(os.path.join(out_dir, 'report.json'))
@@ -150,6 +161,9 @@ def run(path, mode, out_dir, warmup_s, measure_s):
     cmd = ['ros2', 'launch', 'snake_robot', 'sim.launch.py', 'rviz:=false', 'teleop:=false',
            'joy:=false', f'ros2_control:={"true" if path == "ros2_control" else "false"}',
            f'params_file:={params}']
+    if update_rate and path == 'ros2_control':
+        cmd.append('controllers_file:=' + _controllers_file(
+            os.path.join(out_dir, 'controllers.yaml'), update_rate))
     log = open(os.path.join(out_dir, 'launch.log'), 'w')
     probe = DelayProbe() if path == 'ros2_control' else None
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -190,6 +204,8 @@ def main(argv=None):
     ap.add_argument('--paths', default=','.join(PATHS))
     ap.add_argument('--warmup-s', dest='warmup', type=float, default=20.0)
     ap.add_argument('--measure-s', dest='measure', type=float, default=12.0)
+    ap.add_argument('--update-rate', type=float, default=None,
+                    help="controller_manager's update_rate, Hz (default: the controllers file's)")
     ap.add_argument('--domain-id', type=int, default=None,
                     help='ROS_DOMAIN_ID of the runs (default: the environment)')
     ap.add_argument('--out', default='bench_out/ros2_control')
@@ -200,14 +216,15 @@ def main(argv=None):
     paths = [p for p in args.paths.split(',') if p]
     results = {}
     print(f'sim.launch.py in real time, thesis gait, {args.warmup:g} s warm-up then '
-          f'{args.measure:g} s measured (sim time), ROS_DOMAIN_ID '
+          f'{args.measure:g} s measured (sim time), controller_manager update_rate '
+          f'{args.update_rate or "of config/ros2_controllers.yaml"}, ROS_DOMAIN_ID '
           f'{os.environ.get("ROS_DOMAIN_ID", "0")}', flush=True)
     for path in paths:
         for mode in modes:
             t0 = time.monotonic()
             try:
                 data, delays, copies = run(path, mode, os.path.join(args.out, path, mode),
-                                           args.warmup, args.measure)
+                                           args.warmup, args.measure, args.update_rate)
             except RuntimeError as e:
                 print(f'  {path} {mode}: FAILED: {e}', flush=True)
                 return 1

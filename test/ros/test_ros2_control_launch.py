@@ -47,7 +47,7 @@ def _control_missing():
             get_package_share_directory(package)
         except PackageNotFoundError:
             return (f'{package} is not installed: these tests need ros2_control and '
-                    "topic_based_ros2_control (on the bench: its ros2_control layer, which "
+                    'topic_based_ros2_control (on the bench: its ros2_control layer, which '
                     '.ci/run installs; docs/ros2_control.md)')
     return ''
 
