@@ -30,32 +30,19 @@ launch_testing stops the launch with SIGINT: every process exits 0 and prints no
 Skips with the reason where ROS or the bench's ros2_control layer is missing.
 """
 
-import re
 import threading
 import time
 import unittest
 
+from control_env import control_missing, controller_states
 import pytest
 import ros_env
 
 
-def _control_missing():
-    from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
-    for package in ('controller_manager', 'topic_based_ros2_control',
-                    'forward_command_controller', 'joint_trajectory_controller'):
-        try:
-            get_package_share_directory(package)
-        except PackageNotFoundError:
-            return (f'{package} is not installed: these tests need ros2_control and '
-                    'topic_based_ros2_control (on the bench: its ros2_control layer, which '
-                    '.ci/run installs; docs/ros2_control.md)')
-    return ''
-
-
 if ros_env.ros_missing():
     pytest.skip(ros_env.ros_missing(), allow_module_level=True)
-if _control_missing():
-    pytest.skip(_control_missing(), allow_module_level=True)
+if control_missing():
+    pytest.skip(control_missing(), allow_module_level=True)
 
 import launch  # noqa: E402, I100
 from launch.actions import IncludeLaunchDescription  # noqa: E402
@@ -64,9 +51,9 @@ import launch_testing  # noqa: E402
 import launch_testing.actions  # noqa: E402
 
 NS = '/snake'
-CM = f'{NS}/controller_manager'
 DEADMAN, OMEGA_AXIS = 9, 1        # config/teleop/game_controller.yaml
 SERVO_MAX_SPEED_RAD_S = 6.0       # config/snake.yaml servo_max_speed_rad_s
+CM = f'{NS}/controller_manager'
 FORWARD = ('forward_position_controller', 'forward_velocity_controller')
 JTC = 'joint_trajectory_controller'
 
@@ -81,17 +68,6 @@ def generate_test_description():
 
 def _stamp(msg):
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
-def controller_states():
-    """Return {controller: state} from `ros2 control list_controllers`."""
-    r = ros_env.ros2('control', 'list_controllers', '-c', CM, timeout=30.0, check=False)
-    out = {}
-    for line in re.sub(r'\x1b\[[0-9;]*m', '', r.stdout).splitlines():
-        parts = line.split()
-        if len(parts) >= 3 and parts[-1] in ('active', 'inactive', 'unconfigured'):
-            out[parts[0]] = parts[-1]
-    return out
 
 
 class TestRos2ControlLaunch(unittest.TestCase):

@@ -1,0 +1,138 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+robot.launch.py ros2_control:=true: driver_node behind a real controller_manager (issue 21).
+
+The SSC-32 emulator on a pty as the servo board, joy and teleop off, gait/command from this
+test. Checked: driver_node activates, the controllers come up, joint_commands come from the
+hardware (TopicBasedSystem, not gait_node), and the gait's joint_1_yaw reaches the wire (the
+emulator's pulse follows the commanded angle through the calibration) while gait/joint_commands
+carries the same targets. At the end every process exits 0 on SIGINT, with no traceback.
+Skips with the reason where ROS or the bench's ros2_control layer is missing.
+"""
+
+import tempfile
+import time
+import unittest
+
+from control_env import control_missing, controller_states
+import pytest
+import ros_env
+
+if ros_env.ros_missing():
+    pytest.skip(ros_env.ros_missing(), allow_module_level=True)
+if control_missing():
+    pytest.skip(control_missing(), allow_module_level=True)
+
+from emulators import make_emulator, PtyPort  # noqa: E402, I100
+import launch  # noqa: E402
+from launch.actions import IncludeLaunchDescription  # noqa: E402
+from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
+import launch_testing  # noqa: E402
+import launch_testing.actions  # noqa: E402
+
+NS = '/snake'
+PORT_DIR = tempfile.mkdtemp(prefix='snake_ptys_')
+US_PER_RAD = 572.958        # the seed calibration (config/calibration/seed_robot.yaml)
+LAG_S = 0.3                 # how far behind joint_commands the wire may be (test_robot_launch)
+RIG = {}
+
+
+@pytest.mark.launch_test
+def generate_test_description():
+    import yaml
+    with open(ros_env.share_file('config', 'snake.yaml')) as f:
+        params = yaml.safe_load(f)
+    # A loaded machine: a patient reply timeout (as test_robot_launch.py).
+    params['/**/driver_node'] = {'ros__parameters': {'reply_timeout_s': 0.5,
+                                                     'query_rate_hz': 2.0}}
+    params_file = f'{PORT_DIR}/params.yaml'
+    with open(params_file, 'w') as f:
+        yaml.safe_dump(params, f)
+    emulator = make_emulator('ssc32')
+    port = PtyPort(emulator, f'{PORT_DIR}/tty_ssc32')
+    RIG['emulator'], RIG['port'] = emulator, port
+    robot = IncludeLaunchDescription(
+        PythonLaunchDescriptionSource(ros_env.launch_file('robot.launch.py')),
+        launch_arguments={'port': port.path, 'protocol': 'ssc32', 'joy': 'false',
+                          'teleop': 'false', 'params_file': params_file,
+                          'ros2_control': 'true'}.items())
+    return launch.LaunchDescription([robot, launch_testing.actions.ReadyToTest()])
+
+
+class TestRos2ControlRobotLaunch(unittest.TestCase):
+
+    @classmethod
+    def setUpClass(cls):
+        from sensor_msgs.msg import JointState
+        cls.ros = ros_env.Listener('snake_ros2_control_robot_test')
+        cls.hw = cls.ros.listen(JointState, f'{NS}/joint_commands')
+        cls.gait_cmds = cls.ros.listen(JointState, f'{NS}/gait/joint_commands')
+        cls.gait = cls.ros.node.create_publisher(JointState, f'{NS}/gait/command', 10)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.ros.close()
+
+    def _drive(self, seconds, sample=None):
+        from sensor_msgs.msg import JointState
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.gait.publish(JointState(name=['omega'], position=[2.0]))
+            if sample:
+                sample()
+            time.sleep(0.1)
+
+    def test_1_the_gait_reaches_the_wire_through_controller_manager(self):
+        self.assertIs(self.ros.wait_for_nodes(
+            NS, {'driver_node', 'gait_node', 'controller_manager'}), True)
+        deadline = time.monotonic() + 90.0
+        while time.monotonic() < deadline:
+            states = controller_states()
+            if states.get('forward_position_controller') == 'active':
+                break
+            time.sleep(1.0)
+        self.assertEqual(states.get('forward_velocity_controller'), 'active', states)
+        self._drive(3.0)          # omega ramps up; the hardware sends the gait's targets
+        pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')
+        self.assertEqual([p.node_name for p in pubs], ['topic_based_ros2_control_snake'])
+        errors, seen = [], []
+
+        def sample():
+            now = time.monotonic()
+            wire = (RIG['emulator'].position_us(0) - 1500.0) / US_PER_RAD
+            seen.append(wire)
+            with self.ros.lock:
+                recent = [dict(zip(m.name, m.position))['joint_1_yaw']
+                          for t, m in self.hw if now - t <= LAG_S]
+            if recent:
+                errors.append(min(abs(wire - a) for a in recent))
+        self._drive(4.0, sample=sample)
+        self.assertGreater(max(seen) - min(seen), 0.2)     # the servo swings with the gait
+        self.assertGreater(len(errors), 20)
+        errors.sort()
+        self.assertLess(errors[len(errors) // 2], 0.02, errors[-5:])
+        # What the hardware sent is what the gait computed.
+        with self.ros.lock:
+            gait = {tuple(m.position) for _t, m in self.gait_cmds[-100:]}
+            hw = [tuple(m.position) for _t, m in self.hw[-100:]]
+        self.assertGreater(sum(h in gait for h in hw), 0.8 * len(hw))
+
+
+@launch_testing.post_shutdown_test()
+class TestShutdown(unittest.TestCase):
+
+    def test_every_process_exits_0_without_a_traceback(self, proc_info, proc_output):
+        ros_env.assert_clean_exit(proc_info, proc_output, self)
