@@ -30,6 +30,7 @@ snake_gait.generator and snake_gait.commands; this node only wires it up.
 
 import dataclasses
 import math
+import time
 
 from geometry_msgs.msg import Twist
 import numpy as np
@@ -66,6 +67,7 @@ _FLAG_TEXT = {
 }
 
 CONTROLLER_POLL_S = 0.2     # controller_manager set: list_controllers every this, s (wall)
+CONTROLLER_ANSWER_S = 2.0   # a list_controllers call unanswered this long is sent again, s
 IMU_QUEUE_MAX = 256         # head/imu samples kept between two ticks (the oldest are dropped)
 _GAIT_FIELDS = {f.name for f in dataclasses.fields(GaitParams)}
 # Every name a gait parameter answers to, the old (deprecated) ones too.
@@ -335,6 +337,7 @@ class GaitNode(Node):
         self._resume_pending = False
         self._joints_now = None
         self._cm_future = None
+        self._cm_sent = 0.0
         cm = self.get_parameter('controller_manager').value.strip()
         if not cm:
             return
@@ -374,10 +377,15 @@ class GaitNode(Node):
             self._joints_now = pos
 
     def _poll_controllers(self):
+        now = time.monotonic()
         if self._cm_future is not None and not self._cm_future.done():
-            return
+            if now - self._cm_sent < CONTROLLER_ANSWER_S:
+                return
+            # No answer (DDS can lose the response to a client it has just matched): ask again.
+            self._cm_client.remove_pending_request(self._cm_future)
         if not self._cm_client.service_is_ready():
             return
+        self._cm_sent = now
         self._cm_future = self._cm_client.call_async(self._list_request)
         self._cm_future.add_done_callback(self._guard.wrap(self._on_controllers, 'poll'))
 

@@ -104,3 +104,20 @@ def test_sim_node_follows_a_re_sent_command_from_its_first_copy(ros):
     # 10 ms of travel (0.01 rad).
     yaw = states[-1].position[list(states[-1].name).index('joint_1_yaw')]
     assert yaw == pytest.approx(0.2, abs=0.03)
+
+
+def test_gait_node_without_controller_manager_msgs_says_so_and_always_publishes(ros):
+    import importlib.util
+    if importlib.util.find_spec('controller_manager_msgs') is not None:
+        pytest.skip('controller_manager_msgs is installed here: test_ros2_control_launch.py '
+                    'covers the watch')
+    from rclpy.parameter import Parameter
+    from snake_gait.gait_node import GaitNode
+    from std_msgs.msg import Float64MultiArray
+    params = [Parameter('omega', value=2.0),
+              Parameter('forward_command_topic', value='fwd/commands'),
+              Parameter('controller_manager', value='controller_manager')]
+    node = ros.add(GaitNode(context=ros.context, parameter_overrides=params))
+    pos = ros.listen(Float64MultiArray, 'fwd/commands')
+    assert ros.spin_until(lambda: len(pos) > 5, 10.0)
+    assert node._ctrl_active
