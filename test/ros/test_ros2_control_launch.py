@@ -223,8 +223,8 @@ class TestRos2ControlLaunch(unittest.TestCase):
         # No commanded joint faster than the servo between two commands. Their stamps are
         # sim time at a controller_manager update, as the node last heard /clock: each can
         # be late by up to an update period plus a /clock period (more on a loaded machine),
-        # allowed for with STAMP_SLACK_S. The gait's pose is up to 1 rad from home: a jump
-        # to it would be 0.8 rad or more in one step, 13 rad/s or more by this measure.
+        # allowed for with STAMP_SLACK_S. Mid-wave some joint is about alpha (0.52 rad) from
+        # home: a jump to the gait's pose would be 8 rad/s or more by this measure.
         self.assertGreater(len(hw), 100)
         worst = 0.0
         for a, b in zip(hw, hw[1:]):
