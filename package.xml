@@ -25,6 +25,11 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
+  <!-- gait_node asks the controller_manager whether its controller is active (with
+       controller_manager set; ros2_control:=true). The rest of ros2_control (controller_manager,
+       the controllers, a topic-based hardware system) only ros2_control:=true needs:
+       docs/ros2_control.md. -->
+  <exec_depend>controller_manager_msgs</exec_depend>
   <exec_depend>tf2_ros_py</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

@@ -42,7 +42,9 @@ from launch_ros.actions import SetParameter
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 from snake_description.launch_support import command_chain, common_arguments, description_nodes
+from snake_description.launch_support import ros2_control_arguments, ros2_control_nodes
 from snake_description.launch_support import scene_default, seek_nodes
+from snake_sim.physics.params import SimNodeSettings
 
 PACKAGE = 'snake_robot'
 
@@ -68,17 +70,18 @@ def generate_launch_description():
             'gui', default_value='false', choices=['true', 'false'],
             description='true: open the PyBullet GUI window of sim_node (needs a display)'),
         DeclareLaunchArgument(
-            'scene', default_value=scene_default([sim_yaml, scene_yaml,
-                                                  LaunchConfiguration('params_file')]),
+            'scene', default_value=scene_default(
+                [sim_yaml, scene_yaml, LaunchConfiguration('params_file')],
+                fallback=SimNodeSettings().scene),
             description='sim_node scene: flat (no objects) or any of cubes, cans, step, seek, '
-                        "comma separated. Default: the parameter files' (config/sim.yaml: "
+                        "comma separated. Default: the parameter files', else sim_node's ("
                         'cubes, 10 m ahead, which the thesis gait reaches after about 25 s; '
                         'measure with scene:=flat)'),
         DeclareLaunchArgument(
             'rviz', default_value='true', choices=['true', 'false'],
             description='true: start RViz with rviz/snake.rviz (odom frame, robot model, TF, '
                         'odometry, head camera)'),
-    ]
+    ] + ros2_control_arguments()
     robot = GroupAction([
         PushRosNamespace(LaunchConfiguration('namespace')),
         # Applies to every node below; nodes that own a clock override it.
@@ -97,5 +100,6 @@ def generate_launch_description():
         *command_chain(),
         *seek_nodes(),
         OpaqueFunction(function=description_nodes),
+        OpaqueFunction(function=ros2_control_nodes),
     ])
     return LaunchDescription(arguments + [robot])

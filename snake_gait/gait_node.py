@@ -19,21 +19,29 @@ Inputs: gait/command (sensor_msgs/JointState, named omega/alpha/gamma), cmd_vel
 (geometry_msgs/Twist), head/imu (sensor_msgs/Imu, for the feedback correction) and every
 gait setting as a parameter. Outputs: joint_commands and gait/state (sensor_msgs/JointState);
 for ros2_control, optionally (off by default) std_msgs/Float64MultiArray on
-forward_command_topic and trajectory_msgs/JointTrajectory on trajectory_topic, in the joint
-order of controller_joints (docs/gait.md, "ros2_control"). The logic is in
-snake_gait.loop (and the generator it drives); this node only wires it up.
+forward_command_topic (positions) and forward_velocity_topic (velocities) and
+trajectory_msgs/JointTrajectory on trajectory_topic, in the joint order of controller_joints
+(docs/gait.md, "ros2_control"). With controller_manager set it asks that controller_manager
+whether forward_command_topic's controller is active; while it is not (a posture move of
+another controller), the forward topics are silent and the gait resumes from joint_states at
+the servo speed (docs/ros2_control.md). The logic is in snake_gait.loop (and the generator it
+drives); this node only wires it up.
 """
 
 import dataclasses
+import time
 
 from geometry_msgs.msg import Twist
+import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 from snake_common.callback_guard import CallbackGuard
-from snake_common.node_support import check_file, check_topic, FieldParameters, OutputCheck
+from snake_common.node_support import check_file, check_node, check_topic, FieldParameters
+from snake_common.node_support import OutputCheck
 from snake_common.node_support import ParameterFlow, run_node
 from snake_gait.correction_modes import check_correction
 from snake_gait.loop import GaitLoop, LogLine
@@ -45,6 +53,8 @@ from snake_gait.ros2_control import controller_order, reorder
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+CONTROLLER_POLL_S = 0.2     # controller_manager set: list_controllers every this, s (wall)
+CONTROLLER_ANSWER_S = 2.0   # a list_controllers call unanswered this long is sent again, s
 _GAIT_FIELDS = {f.name for f in dataclasses.fields(GaitParams)}
 
 
@@ -56,6 +66,10 @@ def _head_correction_false_is_off(params):
 
 class GaitNode(Node):
     """Turns omega, alpha, gamma and the gait parameters into joint_commands."""
+
+    # Set by _init_controller_watch (ros2_control: is the forward controller active?).
+    _resume_pending: bool
+    _joints_now: np.ndarray | None
 
     def __init__(self, **kwargs):
         super().__init__('gait_node', **kwargs)
@@ -70,8 +84,10 @@ class GaitNode(Node):
         self._params = self._gait_params_from()
         check_file('correction_table', self._params.correction_table,
                    lambda _path: check_correction(self._params))
-        for key in ('forward_command_topic', 'trajectory_topic'):
+        for key in ('forward_command_topic', 'forward_velocity_topic', 'trajectory_topic'):
             check_topic(self, key, self.get_parameter(key).value)
+        if self.get_parameter('controller_manager').value.strip():
+            check_node('controller_manager', self.get_parameter('controller_manager').value)
         self._settings = self._settings_from()
         # The rules (inputs, watchdog, IMU queue, dt, throttling) are snake_gait.loop's.
         self._loop = GaitLoop(self._params, self._settings)
@@ -93,6 +109,7 @@ class GaitNode(Node):
         self._tick_guarded = guard.wrap(self._tick, 'tick')
         self._timer = self.create_timer(1.0 / self._settings.rate_hz, self._tick_guarded)
         self._init_ros2_control()
+        self._init_controller_watch()
         self.get_logger().info(
             f'gait_node: {self._params.n_segments} segments, {len(self._loop.names)} joints '
             f'at {self._settings.rate_hz:g} Hz, gait {self._params.gait}, head '
@@ -119,7 +136,7 @@ class GaitNode(Node):
         settings = self._settings_from(values)
         if 'controller_joints' in values:
             controller_order(values['controller_joints'], self._loop.names)
-        for key in ('forward_command_topic', 'trajectory_topic'):
+        for key in ('forward_command_topic', 'forward_velocity_topic', 'trajectory_topic'):
             check_topic(self, key, values[key])
         check_file('correction_table', params.correction_table,
                    lambda _path: check_correction(params))
@@ -133,7 +150,8 @@ class GaitNode(Node):
         old = self._settings
         self._settings = settings
         self._loop.set_settings(self._settings)
-        if names & {'forward_command_topic', 'trajectory_topic', 'controller_joints'}:
+        if names & {'forward_command_topic', 'forward_velocity_topic', 'trajectory_topic',
+                    'controller_joints'}:
             self._make_ros2_control_publishers()
         if self._settings.rate_hz != old.rate_hz:
             self._timer.cancel()
@@ -165,6 +183,11 @@ class GaitNode(Node):
     # Output -----------------------------------------------------------------------------
     def _tick(self):
         now = self.get_clock().now()
+        if self._resume_pending and self._joints_now is not None:
+            # Not followed (another controller moves the joints), or the first tick after:
+            # start from where the joints are, reached the gait's pose at the servo speed.
+            self._loop.gen.resume_from(self._joints_now)
+            self._resume_pending = not self._ctrl_active
         tick = self._loop.tick(now.nanoseconds)
         self._log(tick.log)
         out = tick.output
@@ -198,6 +221,7 @@ class GaitNode(Node):
         self._ctrl_pubs = {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         for key, msg_type in (('forward_command_topic', Float64MultiArray),
+                              ('forward_velocity_topic', Float64MultiArray),
                               ('trajectory_topic', JointTrajectory)):
             topic = getattr(self._settings, key).strip()
             if topic:
@@ -208,9 +232,16 @@ class GaitNode(Node):
             return
         order = self._ctrl_order
         positions = reorder(cmd.position, order)
-        pub = self._ctrl_pubs.get('forward_command_topic')
-        if pub is not None:
-            pub.publish(Float64MultiArray(data=positions))
+        if self._ctrl_active:
+            # Velocities first: a controller_manager update between the two messages then
+            # sends the new velocities with the old positions (the same command re-sent),
+            # not new positions with old velocities.
+            pub = self._ctrl_pubs.get('forward_velocity_topic')
+            if pub is not None:
+                pub.publish(Float64MultiArray(data=reorder(cmd.velocity, order)))
+            pub = self._ctrl_pubs.get('forward_command_topic')
+            if pub is not None:
+                pub.publish(Float64MultiArray(data=positions))
         pub = self._ctrl_pubs.get('trajectory_topic')
         if pub is not None:
             traj = JointTrajectory()
@@ -224,6 +255,80 @@ class GaitNode(Node):
                                                                               10**9)
             traj.points = [point]
             pub.publish(traj)
+
+    # Is the forward controller active? (controller_manager set) ---------------------------
+    def _init_controller_watch(self):
+        self._ctrl_active = True          # without controller_manager: always publish
+        self._resume_pending = False
+        self._joints_now = None
+        self._cm_future = None
+        self._cm_sent = 0.0
+        cm = self._settings.controller_manager.strip()
+        if not cm:
+            return
+        try:
+            from controller_manager_msgs.srv import ListControllers
+        except ImportError:
+            self.get_logger().warning(
+                f'controller_manager = {cm!r}, but controller_manager_msgs is not installed: '
+                'gait_node cannot ask whether its controller is active and always publishes')
+            return
+        self._ctrl_active = False         # until the controller_manager says it is
+        self._resume_pending = True
+        self._list_request = ListControllers.Request()
+        self._cm_client = self.create_client(ListControllers, f'{cm}/list_controllers')
+        self._joint_index = {n: i for i, n in enumerate(self._loop.names)}
+        self.create_subscription(JointState, 'joint_states',
+                                 self._guard.wrap(self._on_joint_states, 'joint_states'),
+                                 qos_profile_sensor_data)
+        # Wall time: the question is about the controller_manager, not the simulation.
+        self.create_timer(CONTROLLER_POLL_S, self._guard.wrap(self._poll_controllers, 'poll'),
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _watched_controller(self):
+        # 'forward_position_controller/commands' -> 'forward_position_controller'
+        parts = self._settings.forward_command_topic.strip().strip('/').split('/')
+        return parts[-2] if len(parts) >= 2 else parts[0]
+
+    def _on_joint_states(self, msg):
+        if len(msg.position) != len(msg.name):
+            return
+        pos = np.full(len(self._loop.names), np.nan)
+        for name, p in zip(msg.name, msg.position):
+            i = self._joint_index.get(name)
+            if i is not None:
+                pos[i] = p
+        if np.all(np.isfinite(pos)):
+            self._joints_now = pos
+
+    def _poll_controllers(self):
+        now = time.monotonic()
+        if self._cm_future is not None and not self._cm_future.done():
+            if now - self._cm_sent < CONTROLLER_ANSWER_S:
+                return
+            # No answer (DDS can lose the response to a client it has just matched): ask again.
+            self._cm_client.remove_pending_request(self._cm_future)
+        if not self._cm_client.service_is_ready():
+            return
+        self._cm_sent = now
+        self._cm_future = self._cm_client.call_async(self._list_request)
+        self._cm_future.add_done_callback(self._guard.wrap(self._on_controllers, 'poll'))
+
+    def _on_controllers(self, future):
+        result = future.result()
+        if result is None:
+            return
+        name = self._watched_controller()
+        active = any(c.name == name and c.state == 'active' for c in result.controller)
+        if active == self._ctrl_active:
+            return
+        self._ctrl_active = active
+        if active:
+            self.get_logger().info(f'{name} is active: the gait resumes from joint_states')
+        else:
+            self._resume_pending = True
+            self.get_logger().info(f'{name} is not active: forward commands paused, the gait '
+                                   'follows joint_states')
 
 
 def imu_reading(msg: Imu) -> tuple[int, int, tuple[float, float, float, float] | None, float]:

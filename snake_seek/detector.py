@@ -38,8 +38,10 @@ allowed range.
 
 import dataclasses
 import math
+import typing
 
 import cv2
+
 import numpy as np
 
 from snake_common.validation import in_range, one_of
@@ -355,7 +357,7 @@ def _aruco_detect(dictionary_name):
     with the contrib modules): the functions cv2.aruco.detectMarkers, Dictionary_get and
     DetectorParameters_create, which 4.7 replaced.
     """
-    aruco = cv2.aruco
+    aruco: typing.Any = cv2.aruco    # 4.6's names are not in 4.7's stubs
     code = getattr(aruco, dictionary_name)
     if hasattr(aruco, 'ArucoDetector'):
         detector = aruco.ArucoDetector(aruco.getPredefinedDictionary(code),

@@ -26,8 +26,8 @@ import typing
 
 import numpy as np
 
-from snake_description.urdf import ROOT_LINK
 from snake_common import quaternion
+from snake_description.urdf import ROOT_LINK
 from snake_gait.messages import floats, header, joint_state
 from snake_sim.physics.sim import camera_intrinsics
 

@@ -45,7 +45,8 @@ NODES = {
     'target_node': (TargetNodeSettings,),
     'seek_node': (SeekParams, SeekNodeSettings),
 }
-FILES = sorted((ROOT / 'config').glob('*.yaml'))
+# ros2_controllers.yaml configures controller_manager and its controllers, not our nodes.
+FILES = sorted(p for p in (ROOT / 'config').glob('*.yaml') if p.name != 'ros2_controllers.yaml')
 
 
 def _defaults(classes):

@@ -116,10 +116,10 @@ def test_the_cycle_finder_finds_a_cycle():
 
 
 def test_snake_sim_is_grouped_by_concern():
-    # no flat modules left at snake_sim's top but the node
+    # no flat modules left at snake_sim's top but the node and its message builders
     flat = sorted(p.name for p in (ROOT / 'snake_sim').glob('*.py'))
-    assert flat == ['__init__.py', 'sim_node.py']
-    for sub in ('physics', 'evaluation', 'tuning', 'replay', 'cli'):
+    assert flat == ['__init__.py', 'messages.py', 'sim_node.py']
+    for sub in ('physics', 'evaluation', 'tuning', 'replay', 'cli', 'hil'):
         assert (ROOT / 'snake_sim' / sub / '__init__.py').is_file(), sub
 
 
@@ -174,7 +174,8 @@ ALLOWED = {
     'snake_description': {'snake_common'},
     'snake_driver': {'snake_common', 'snake_gait'},
     'snake_seek': {'snake_common', 'snake_gait'},
-    'snake_sim': {'snake_common', 'snake_gait', 'snake_description', 'snake_seek'},
+    'snake_sim': {'snake_common', 'snake_gait', 'snake_description', 'snake_seek',
+                  'snake_driver'},
 }
 
 

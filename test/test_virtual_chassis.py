@@ -20,10 +20,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from snake_description.kinematics import Chain, virtual_chassis
-from snake_description.urdf import build_urdf
 from snake_common import quaternion
 from snake_common.joints import joint_names
+from snake_description.kinematics import Chain, virtual_chassis
+from snake_description.urdf import build_urdf
 from snake_gait.params import GaitParams
 from snake_sim.evaluation.episode import run_episode
 from snake_sim.physics.params import SimParams

@@ -26,7 +26,7 @@ import sys
 import numpy as np
 
 CODEC = 'h264'
-_warned = []
+_warned: list[str] = []
 
 
 def h264_available():
@@ -97,7 +97,7 @@ def _write_mp4v(first, rest, fps, path):
     import itertools
     import cv2
     first = _even(first)
-    writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*'mp4v'), float(fps),
+    writer = cv2.VideoWriter(path, cv2.VideoWriter.fourcc(*'mp4v'), float(fps),
                              (first.shape[1], first.shape[0]))
     if not writer.isOpened():
         return False

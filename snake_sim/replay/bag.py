@@ -29,6 +29,7 @@ sample after its latency), stamps when it was taken; sim time from 0 s: play the
 """
 
 import pathlib
+import typing
 
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness
 from rosbags.interfaces import QosReliability, QosTime
@@ -77,8 +78,9 @@ class _JazzyWriter(Writer):
 
     def close(self):
         """Close the bag; the metadata in the MCAP file and metadata.yaml say jazzy."""
-        storage_close = self.storage.close
-        self.storage.close = lambda version, meta: storage_close(version, _jazzy(meta))
+        storage: typing.Any = self.storage
+        storage_close = storage.close
+        storage.close = lambda version, meta: storage_close(version, _jazzy(meta))
         super().close()
         meta = pathlib.Path(self.metapath)
         meta.write_text(_jazzy(meta.read_text('utf8')), 'utf8')
