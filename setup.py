@@ -34,7 +34,7 @@ def data_files_under(folder):
 
 
 class SdistWithRevision(sdist):
-    """An sdist that records the git revision it was made from, in snake_gait/REVISION."""
+    """An sdist that records the git revision it was made from, in snake_common/REVISION."""
 
     def make_release_tree(self, base_dir, files):
         super().make_release_tree(base_dir, files)
@@ -43,14 +43,14 @@ class SdistWithRevision(sdist):
                                  timeout=10, check=True).stdout.strip()
         except (OSError, subprocess.SubprocessError):
             return
-        with open(os.path.join(base_dir, 'snake_gait', 'REVISION'), 'w') as f:
+        with open(os.path.join(base_dir, 'snake_common', 'REVISION'), 'w') as f:
             f.write(rev + '\n')
 
 
 setup(
     name=package_name,
     cmdclass={'sdist': SdistWithRevision},
-    package_data={'snake_gait': ['REVISION']},
+    package_data={'snake_common': ['REVISION']},
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench']),
     data_files=[

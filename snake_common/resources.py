@@ -60,7 +60,7 @@ def resolve(path_or_name: str | None, default_name: str) -> str:
     return config_path(default_name)
 
 
-REVISION_FILE = 'REVISION'   # snake_gait/REVISION: written into an sdist by setup.py
+REVISION_FILE = 'REVISION'   # snake_common/REVISION: written into an sdist by setup.py
 
 
 def source_revision() -> str | None:
@@ -68,7 +68,7 @@ def source_revision() -> str | None:
     Return the git revision of this code: 'abc123...' (plus ' (with uncommitted changes)').
 
     From git where the code runs from a clone of this package (its top level holds
-    package.xml); else from snake_gait/REVISION, which setup.py writes into an sdist; else
+    package.xml); else from snake_common/REVISION, which setup.py writes into an sdist; else
     None (e.g. an installed wheel built without it).
     """
     import subprocess

@@ -83,6 +83,12 @@ class DriverNode(LifecycleNode):
                 raise ConfigError(self._config_error)
             self.trigger_activate()
         else:
+            # The files are checked now, so a bad calibration is one fatal line at start, not
+            # a failed configure later; the port stays closed.
+            try:
+                self._calibration(DriverSettings(**self._fields.values(DriverSettings)))
+            except (ValueError, ParameterException) as e:
+                raise ConfigError(str(e)) from None
             name = self.get_fully_qualified_name()
             self.get_logger().info(
                 f'unconfigured, port closed, servos untouched (autostart false): `ros2 '
@@ -139,18 +145,22 @@ class DriverNode(LifecycleNode):
         self._teardown()
         return TransitionCallbackReturn.SUCCESS
 
-    def _setup(self):
-        settings = DriverSettings(**self._fields.values(DriverSettings))   # names a bad one
-        n = settings.n_segments
-        names = joint_names(n)
+    def _calibration(self, settings):
+        # The protocol and the calibration it drives (ValueError naming the file or key).
         protocol_name = settings.protocol
-        self._protocol = make_protocol(protocol_name, self._p('maestro.device_number'),
-                                       self._p('maestro.set_multiple'))
+        protocol = make_protocol(protocol_name, self._p('maestro.device_number'),
+                                 self._p('maestro.set_multiple'))
         path = self._p('calibration_file') or \
             default_calibration_path(DEFAULT_CALIBRATIONS[protocol_name])
-        self._cal = load_calibration(path, names)
-        check_fits_protocol(self._cal, self._protocol.channel_range,
-                            self._protocol.pulse_range_us, protocol_name)
+        cal = load_calibration(path, joint_names(settings.n_segments))
+        check_fits_protocol(cal, protocol.channel_range, protocol.pulse_range_us, protocol_name)
+        return protocol, cal, path
+
+    def _setup(self):
+        settings = DriverSettings(**self._fields.values(DriverSettings))   # names a bad one
+        names = joint_names(settings.n_segments)
+        protocol_name = settings.protocol
+        self._protocol, self._cal, path = self._calibration(settings)
         config = LinkConfig(
             port=self._p('port'), baud=self._p('baud'), frame_rate_hz=self._p('frame_rate_hz'),
             readback=self._p('readback'), query_rate_hz=self._p('query_rate_hz'),

@@ -24,7 +24,7 @@ register_correction(name, factory).
 import typing
 
 from snake_gait import registry
-from snake_gait.adaptive import FeedbackCorrection, TunedCorrection
+from snake_gait.adaptive import CorrectionTable, FeedbackCorrection, TunedCorrection
 from snake_gait.corrections import Correction
 from snake_gait.corrections import FixedCorrection, KinematicCorrection, OffCorrection
 
@@ -70,3 +70,15 @@ def make_correction(params: 'GaitParams') -> Correction:
 def check_correction(params: 'GaitParams') -> None:
     """Raise ValueError if the correction mode cannot be built (e.g. a missing table)."""
     make_correction(params)
+
+
+def check_correction_table(params: 'GaitParams') -> None:
+    """
+    Raise ValueError, naming the file and the key, if params.correction_table is not a table.
+
+    Read whatever the mode, so that a bad file is refused when it is set, not when a later
+    switch to tuned or feedback first needs it. Then check_correction(params).
+    """
+    if params.correction_table:
+        CorrectionTable.load(params.correction_table)
+    check_correction(params)

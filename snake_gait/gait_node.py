@@ -43,7 +43,7 @@ from snake_common.callback_guard import CallbackGuard
 from snake_common.node_support import check_file, check_node, check_topic, FieldParameters
 from snake_common.node_support import OutputCheck
 from snake_common.node_support import ParameterFlow, run_node
-from snake_gait.correction_modes import check_correction
+from snake_gait.correction_modes import check_correction, check_correction_table
 from snake_gait.loop import GaitLoop, LogLine
 from snake_gait.messages import gait_state, joint_commands, rclpy_types
 from snake_gait.messages import STATE_NAMES  # noqa: F401 - gait/state's names, as before
@@ -83,7 +83,7 @@ class GaitNode(Node):
         # Raises ValueError (naming the field or file) for an invalid combination at start-up.
         self._params = self._gait_params_from()
         check_file('correction_table', self._params.correction_table,
-                   lambda _path: check_correction(self._params))
+                   lambda _path: check_correction_table(self._params))
         for key in ('forward_command_topic', 'forward_velocity_topic', 'trajectory_topic'):
             check_topic(self, key, self.get_parameter(key).value)
         if self.get_parameter('controller_manager').value.strip():
@@ -139,7 +139,7 @@ class GaitNode(Node):
         for key in ('forward_command_topic', 'forward_velocity_topic', 'trajectory_topic'):
             check_topic(self, key, values[key])
         check_file('correction_table', params.correction_table,
-                   lambda _path: check_correction(params))
+                   lambda _path: check_correction_table(params))
         return params, settings
 
     def _apply_parameters(self, built, names):

@@ -219,7 +219,7 @@ def test_the_revision_comes_from_git_in_a_clone_and_from_the_sdist_file(tmp_path
                               text=True).stdout.strip()
         assert rev is not None and rev.startswith(head)
     # An unpacked sdist: no git, the REVISION file setup.py wrote.
-    pkg = tmp_path / 'snake_robot-0.1.0' / 'snake_gait'
+    pkg = tmp_path / 'snake_robot-0.1.0' / 'snake_common'
     pkg.mkdir(parents=True)
     shutil.copy(resources.__file__, pkg / 'resources.py')
     (pkg / '__init__.py').write_text('')

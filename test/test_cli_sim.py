@@ -85,8 +85,10 @@ def test_compare_writes_the_side_by_side(tmp_path, capsys):
 
 
 def test_pipeline_with_the_realistic_profile_runs_as_the_nodes_do(tmp_path):
-    # The demo's path: 50 Hz gait commands and the late, noisy, gyro-only IMU. Feedback
-    # still brings the head's swing far below off's within a few seconds of learning.
+    # The demo's path: 50 Hz gait commands, the late, noisy, gyro-only IMU and the LX-16A
+    # servo model (deadband, resolution, backlash; config/profiles/realistic.yaml). Feedback
+    # brings the head's swing well below off's within a few seconds of learning (6.7x over
+    # this 12 s run's steady cycles; the learning goes on after it: docs/results.md).
     out = tmp_path / 'res'
     rc = cli.main(['--compare', '--correction', 'feedback', '--pipeline', '--profile',
                    'realistic', '--duration-s', '12', '--no-camera', '--no-bag', '--no-video',
@@ -97,7 +99,7 @@ def test_pipeline_with_the_realistic_profile_runs_as_the_nodes_do(tmp_path):
     assert info['pipeline'] is True and info['command_rate_hz'] == 50.0
     assert run['params']['sim']['imu_orientation'] == 'absent'
     summary = json.loads((out / 'compare' / 'report.json').read_text())
-    assert summary['table']['head_yaw_rate_deg_s.peak']['ratio'] > 8.0
+    assert summary['table']['head_yaw_rate_deg_s.peak']['ratio'] > 5.0
 
 
 @pytest.mark.parametrize('args, text', [

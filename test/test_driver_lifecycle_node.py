@@ -122,10 +122,29 @@ def test_lifecycle_through_its_services(ros, ssc32):
     assert node.trigger_shutdown() is not None
 
 
+def test_a_bad_calibration_is_refused_at_start_even_without_autostart(tmp_path):
+    # One fatal error when the node starts, not a failed configure later.
+    from snake_driver.driver_node import ConfigError
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        with pytest.raises(ConfigError, match='missing.yaml'):
+            DriverNode(context=ctx, parameter_overrides=[
+                Parameter('autostart', value=False),
+                Parameter('calibration_file', value=str(tmp_path / 'missing.yaml'))])
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
 def test_configure_failure_stays_unconfigured(ros, tmp_path):
+    # The calibration was fine at start and is gone by configure (the file was moved).
+    from snake_driver.calibration import default_calibration_path
+    from snake_driver.node_settings import DEFAULT_CALIBRATIONS
+    path = tmp_path / 'calibration.yaml'
+    path.write_text(open(default_calibration_path(DEFAULT_CALIBRATIONS['ssc32'])).read())
     ros.add(DriverNode(context=ros.context, parameter_overrides=[
-        Parameter('autostart', value=False),
-        Parameter('calibration_file', value=str(tmp_path / 'missing.yaml'))]))
+        Parameter('autostart', value=False), Parameter('calibration_file', value=str(path))]))
+    path.unlink()
     change = ros.probe.create_client(ChangeState, '/driver_node/change_state')
     get = ros.probe.create_client(GetState, '/driver_node/get_state')
     assert not _transition(ros, change, Transition.TRANSITION_CONFIGURE)

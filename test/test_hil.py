@@ -52,7 +52,8 @@ def make_driver(ros, port, protocol, **overrides):
     # test/ros/test_robot_launch.py), a slow USB adapter's patience.
     params = {'port': str(port), 'protocol': protocol, 'reconnect.min_backoff_s': 0.02,
               'reconnect.max_backoff_s': 0.1, 'diagnostics_rate_hz': 10.0,
-              'shutdown_timeout_s': 2.0, 'reply_timeout_s': 0.5, 'query_rate_hz': 2.0}
+              'shutdown_timeout_s': 2.0, 'reply_timeout_s': 0.5, 'query_rate_hz': 2.0,
+              'autostart': True}
     params.update(overrides)
     return ros.add(DriverNode(context=ros.context,
                               parameter_overrides=[Parameter(k, value=v)

@@ -34,12 +34,17 @@ from snake_sim.evaluation import metrics, video
 pytestmark = pytest.mark.sim
 
 
+# Long enough for feedback to reach 10x with the realistic profile's LX-16A servo model
+# (from gait cycle 4 after the ramp, t = 8.7 s).
+DURATION_S = 11
+
+
 @pytest.fixture(scope='module')
 def demo(tmp_path_factory):
     """Run the demo's own path (feedback, pipeline, realistic IMU), short, small cameras."""
     out = tmp_path_factory.mktemp('demo') / 'results'
     rc = cli.main(['--compare', '--correction', 'feedback', '--pipeline', '--profile',
-                   'realistic', '--duration-s', '9', '--camera-size-px', '64x48',
+                   'realistic', '--duration-s', str(DURATION_S), '--camera-size-px', '64x48',
                    '--camera-rate-hz', '15', '--out', str(out), '--quiet'])
     assert rc == 0
     return out
@@ -119,8 +124,8 @@ def test_snake_sim_prints_the_figure_with_its_windows_and_the_learning(demo, cap
 
 def test_videos_are_h264_mp4(demo):
     import av
-    for path, frames in ((demo / 'compare' / 'camera_side_by_side.mp4', 9 * 15),
-                         (demo / 'corrected' / 'head_camera.mp4', 9 * 15)):
+    for path, frames in ((demo / 'compare' / 'camera_side_by_side.mp4', DURATION_S * 15),
+                         (demo / 'corrected' / 'head_camera.mp4', DURATION_S * 15)):
         with av.open(str(path)) as box:
             stream = box.streams.video[0]
             assert stream.codec_context.name == 'h264'
@@ -191,7 +196,7 @@ def test_the_compare_page_plays_in_chromium(demo, tmp_path):
                               'v.videoWidth, v.videoHeight] : null; })()')
         assert state, 'the video never had data to show'
         ready, duration, width, height = state
-        assert duration == pytest.approx(9.0, abs=0.2)
+        assert duration == pytest.approx(float(DURATION_S), abs=0.2)
         assert (width, height) == (2 * 2 * 64, 2 * 48)
         page.evaluate('document.querySelector("video").play()')
         played = page.wait_for('document.querySelector("video").currentTime > 0.3')
@@ -206,7 +211,7 @@ def test_the_compare_page_plays_in_chromium(demo, tmp_path):
         run = b.open_page((demo / 'corrected' / 'index.html').as_uri())
         assert run.wait_for('document.querySelector("video").readyState >= 2')
         assert run.evaluate('document.querySelector("video").duration') == \
-            pytest.approx(9.0, abs=0.2)
+            pytest.approx(float(DURATION_S), abs=0.2)
         assert min(run.evaluate('Array.from(document.images).map(i => i.naturalWidth)')) > 100
         run.screenshot(str(tmp_path / 'run_page.png'))
         run.pump(0.5)

@@ -298,7 +298,7 @@ def test_every_driver_node_parameter_through_set_parameters(ros, tmp_path):
         node = ros.add(DriverNode(context=ros.context, parameter_overrides=[
             Parameter('port', value=port.path), Parameter('calibration_file', value=str(path)),
             Parameter('reply_timeout_s', value=0.05), Parameter('query_rate_hz', value=20.0),
-            Parameter('shutdown_timeout_s', value=2.0)]))
+            Parameter('shutdown_timeout_s', value=2.0), Parameter('autostart', value=True)]))
         out = Watch(ros, JointState, 'joint_states')
         run(ros, tmp_path, node, out, finite_states, True, 'driver_node')
     finally:

@@ -192,7 +192,7 @@ def test_driver_node_refuses_an_invalid_lifecycle_transition_and_stays_active(ro
     try:
         node = ros.add(DriverNode(context=ros.context, parameter_overrides=params(
             port=port.path, calibration_file=str(path), reply_timeout_s=0.05,
-            shutdown_timeout_s=2.0)))
+            shutdown_timeout_s=2.0, autostart=True)))
         change = ros.probe.create_client(ChangeState, '/driver_node/change_state')
         get = ros.probe.create_client(GetState, '/driver_node/get_state')
         assert change.wait_for_service(timeout_sec=5.0) and get.wait_for_service(5.0)

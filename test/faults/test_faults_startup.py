@@ -140,15 +140,25 @@ def test_snake_replay_exits_1_on_a_corrupt_bag_as_the_readme_says_of_run_time_fa
     assert not (tmp_path / 'out' / 'report.json').exists()
 
 
+def _own_section(tmp_path, text):
+    # A params file that sets keys in gait_node's own section, as a user's file would (the
+    # packaged snake.yaml holds only what differs from the defaults).
+    path = tmp_path / 'mine.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    n_segments: 9\n'
+                    f'/**/gait_node:\n  ros__parameters:\n{text}')
+    return path
+
+
 def test_a_p_override_that_the_params_file_shadows_is_named_in_one_warning(tmp_path):
+    mine = _own_section(tmp_path, '    rate_hz: 25.0\n')
     rc, text, seen = run_until('snake_gait.gait_node',
-                               ['--params-file', str(CONFIG), '-p', 'rate_hz:=20.0'],
+                               ['--params-file', str(mine), '-p', 'rate_hz:=20.0'],
                                tmp_path / 'log', 'is shadowed by')
     warned = [ln for ln in text.splitlines() if 'shadowed' in ln]
     assert seen and rc == 0, text
     assert len(warned) == 1 and '[WARN]' in warned[0], text
-    assert '-p rate_hz:=20.0' in warned[0] and 'rate_hz = 50.0' in warned[0], text
-    assert str(CONFIG) in warned[0] and 'Traceback' not in text
+    assert '-p rate_hz:=20.0' in warned[0] and 'rate_hz = 25.0' in warned[0], text
+    assert str(mine) in warned[0] and 'Traceback' not in text
 
 
 def test_an_override_the_params_file_does_not_set_is_not_warned_about(tmp_path):
@@ -160,8 +170,9 @@ def test_an_override_the_params_file_does_not_set_is_not_warned_about(tmp_path):
     assert 'shadowed' not in text and 'WARN' not in text, text
 
 
-def test_a_shadowed_override_the_node_would_refuse_is_refused_one_line_exit_1():
-    rc, lines, text = _run('snake_gait.gait_node', '--params-file', str(CONFIG),
+def test_a_shadowed_override_the_node_would_refuse_is_refused_one_line_exit_1(tmp_path):
+    mine = _own_section(tmp_path, '    omega: 3.0\n')
+    rc, lines, text = _run('snake_gait.gait_node', '--params-file', str(mine),
                            '-p', 'omega:=nan')
     fatal = [ln for ln in lines if 'FATAL' in ln]
     assert rc == 1 and len(fatal) == 1, text
