@@ -62,9 +62,13 @@ def test_every_pulse_on_the_wire_is_inside_the_calibration(protocol, tmp_path):
     port = PtyPort(emu, tmp_path / f'tty_{protocol}')
     baud = 9600 if protocol == 'lsc' else 115200
     link = ServoLink(make_protocol(protocol), cal.channels, cal.neutral_pulses(),
-                     cal.max_speeds_us_s(), LinkConfig(port=port.path, baud=baud,
-                                                       reply_timeout_s=0.05,
-                                                       min_backoff_s=0.02, max_backoff_s=0.1),
+                     cal.max_speeds_us_s(),
+                     # The LX-16A's ease ends on its position replies (the settle rule): a
+                     # patient reply timeout, as test_driver_link's, so that a loaded machine
+                     # (the emulator is a thread of this process) does not turn late replies
+                     # into a shutdown that never sees the servos arrive.
+                     LinkConfig(port=port.path, baud=baud, reply_timeout_s=0.3,
+                                min_backoff_s=0.02, max_backoff_s=0.1),
                      pulse_limits_us=cal.pulse_limits_us())
     try:
         link.start()
@@ -75,7 +79,8 @@ def test_every_pulse_on_the_wire_is_inside_the_calibration(protocol, tmp_path):
                         [1500.0 + 300.0 * (-1) ** i for i in range(n)]):
             link.submit(targets)
             time.sleep(0.15)
-        assert link.shutdown(timeout_s=3.0)      # eases to the last targets
+        # eases to the last targets
+        assert link.shutdown(timeout_s=5.0), (link.status(), link.drain_events())
     finally:
         link.stop()
         port.close()
