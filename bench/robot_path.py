@@ -65,9 +65,9 @@ def _overrides(board, phase_s):
 
 def _one(job):
     from snake_sim.evaluation.pipeline import PipelineRun, run_in_process
-    board, mode, phase_s, warmup_s, measure_s = job
+    board, mode, phase_s, warmup_s, measure_s, gait = job
     run = PipelineRun(mode=mode, profile='realistic', warmup_s=warmup_s, measure_s=measure_s,
-                      sim_overrides=_overrides(board, phase_s))
+                      sim_overrides=_overrides(board, phase_s), gait_overrides=gait)
     t0 = time.perf_counter()
     m = run_in_process(run)
     y = m['head_yaw_rate_deg_s']
@@ -179,7 +179,27 @@ def main(argv=None):
     ap.add_argument('--domain-id', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 57)))
     ap.add_argument('--only-wire', action='store_true', help='skip the in-process sweep')
     ap.add_argument('--out', default='bench_out/robot_path')
+    ap.add_argument('--feedback-harmonics', type=int, default=0,
+                    help="feedback's harmonics (gait_node's feedback_harmonics; 0: its "
+                         'default); the rows say so')
+    ap.add_argument('--write-docs', metavar='MD', default=None,
+                    help='also write the tables as a Markdown page (docs/robot_path.md)')
+    ap.add_argument('--from-json', metavar='JSON', nargs='+', default=None,
+                    help="render --write-docs from earlier runs' robot_path.json (their "
+                         'tables one after the other), running nothing')
     a = ap.parse_args(argv)
+    if a.from_json:
+        data = {'table': [], 'steps': [], 'wire': []}
+        for path in a.from_json:
+            with open(path, encoding='utf-8') as f:
+                one = json.load(f)
+            data.setdefault('args', one.get('args', {}))
+            for key in ('table', 'steps', 'wire'):
+                seen = {(e['board'], e['mode']) for e in data[key]}
+                data[key] += [e for e in one.get(key) or ()
+                              if (e['board'], e['mode']) not in seen]
+        _write_docs(a.write_docs or '-', data)
+        return 0
     boards = [b for b in a.boards.split(',') if b]
     modes = [m for m in a.modes.split(',') if m]
     from snake_driver.link import frame_budget
@@ -190,7 +210,9 @@ def main(argv=None):
         period = frame_budget(proto, list(range(16)), 50.0, BOARDS[b][0])[0]
         for m in modes:
             phases = [0.0] if m == 'off' else [period * k / a.phases for k in range(a.phases)]
-            jobs += [(b, m, ph, a.warmup_s, a.measure_s) for ph in phases]
+            gait = (('feedback_harmonics', a.feedback_harmonics),) \
+                if a.feedback_harmonics and m == 'feedback' else ()
+            jobs += [(b, m, ph, a.warmup_s, a.measure_s, gait) for ph in phases]
     t0 = time.perf_counter()
     rows = [] if a.only_wire else _pool(jobs, _one, a.jobs)
     print(f'# bench/robot_path.py: {len(rows)} runs in {time.perf_counter() - t0:.0f} s '
@@ -209,7 +231,9 @@ def main(argv=None):
             pk = sorted(r['peak'] for r in rs)
             unf = max(r['peak_unfiltered'] for r in rs)
             rms = max(r['rms'] for r in rs)
-            entry = {'board': b, 'baud': BOARDS[b][0], 'servo': BOARDS[b][1], 'mode': m,
+            label = f'{m} ({a.feedback_harmonics} harmonics)' \
+                if a.feedback_harmonics and m == 'feedback' else m
+            entry = {'board': b, 'baud': BOARDS[b][0], 'servo': BOARDS[b][1], 'mode': label,
                      'peak_worst': pk[-1], 'peak_median': float(np.median(pk)),
                      'peak_best': pk[0], 'unfiltered_worst': unf, 'rms_worst': rms,
                      'phases': len(rs)}
@@ -222,7 +246,7 @@ def main(argv=None):
             r = (f"{entry.get('ratio_peak', math.nan):.1f}x",
                  f"{entry.get('ratio_unfiltered', math.nan):.1f}x",
                  f"{entry.get('ratio_rms', math.nan):.1f}x")
-            print(f'| {b} {BOARDS[b][0]} | {BOARDS[b][1]} | {m} | {pk[-1]:.1f} / '
+            print(f'| {b} {BOARDS[b][0]} | {BOARDS[b][1]} | {label} | {pk[-1]:.1f} / '
                   f'{np.median(pk):.1f} / {pk[0]:.1f} | {unf:.1f} | {rms:.1f} | '
                   f'{r[0]} | {r[1]} | {r[2]} |')
     steps = []
@@ -262,8 +286,97 @@ def main(argv=None):
                       f'{inproc:.1f} |')
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, 'robot_path.json'), 'w', encoding='utf-8') as f:
-        json.dump({'runs': rows, 'table': table, 'steps': steps, 'wire': wire}, f, indent=1)
+        json.dump({'runs': rows, 'table': table, 'steps': steps, 'wire': wire,
+                   'args': vars(a)}, f, indent=1)
+    if a.write_docs:
+        _write_docs(a.write_docs, {'runs': rows, 'table': table, 'steps': steps,
+                                   'wire': wire, 'args': vars(a)})
     return 0
+
+
+def _fmt(x, spec='.1f', suffix=''):
+    return '-' if x is None or (isinstance(x, float) and not math.isfinite(x)) \
+        else f'{x:{spec}}{suffix}'
+
+
+def _write_docs(path, data):
+    """Write the page of docs/robot_path.md from a run's data (path '-': stdout)."""
+    args = data.get('args', {})
+    lines = [
+        "# Through the robot's path", '',
+        'Generated by `bench/robot_path.py --write-docs docs/robot_path.md` (its header says '
+        'how); do not edit by hand. Thesis gait (alpha 41.04 deg, omega 1.25 pi rad/s), '
+        'realistic head IMU (100 Hz, 30 ms late, gyro noise and bias, no orientation), flat '
+        "ground; head yaw rate in deg/s from the simulation's ground truth (the robot has no "
+        'such sensor): "peak" after a 10 Hz zero-phase low-pass, "unfiltered" the raw peak, '
+        'RMS of the filtered rate; x = off / this on the same path. Each board drives the '
+        'servo model of its servo class (snake_sim/physics/servo_model.py, docs/hardware.md: '
+        'deadband, resolution, backlash, loop lag, the torque-speed line).', '',
+        '## In process, at ten frame phases', '',
+        "The driver's own ActuationChain and ServoLink (stamped commands, the time each frame "
+        'acts, quantisation, calibration limits) write their bytes to the board model '
+        "(snake_driver/boards.py: line time at the baud rate, the board's interpolation, "
+        "the pulse period), in one process on the simulation's clock. What only the "
+        'simulation has here: sim time (lockstep, no scheduling jitter) and a set frame '
+        f'phase, swept over one frame period. {args.get("warmup_s", 20):g} s warm-up, '
+        f'{args.get("measure_s", 8):g} s measured; off at phase 0.', '',
+        '| board | servo | mode | peak worst / median / best | unfiltered worst | RMS worst '
+        '| x peak (worst) | x unfiltered (worst) | x RMS (worst) |',
+        '|---|---|---|---|---|---|---|---|---|']
+    for e in data.get('table', ()):
+        lines.append(
+            f"| {e['board']} {e['baud']} | {e['servo']} | {e['mode']} | "
+            f"{e['peak_worst']:.1f} / {e['peak_median']:.1f} / {e['peak_best']:.1f} | "
+            f"{e['unfiltered_worst']:.1f} | {e['rms_worst']:.1f} | "
+            f"{_fmt(e.get('ratio_peak'), suffix='x')} | "
+            f"{_fmt(e.get('ratio_unfiltered'), suffix='x')} | "
+            f"{_fmt(e.get('ratio_rms'), suffix='x')} |")
+    steps = data.get('steps') or []
+    if steps:
+        lines += ['', '## From the first cycle, and after a step', '',
+                  'In process as above (frame phase 0), 60 s from standing: omega 1.25 pi -> '
+                  "pi rad/s at 20 s, alpha 41 -> 30 deg at 40 s. Seconds until a gait cycle's "
+                  "peak is 10x below the median of off's cycles over the same stage "
+                  '("never": not within the stage).', '',
+                  '| board | feedback: s to 10x after full amplitude | after the omega step | '
+                  'after the alpha step |', '|---|---|---|---|']
+        boards = sorted({s['board'] for s in steps}, key=list(BOARDS).index)
+        for b in boards:
+            off = next(s for s in steps if s['board'] == b and s['mode'] == 'off')
+            fb = next(s for s in steps if s['board'] == b and s['mode'] == 'feedback')
+            t_full = fb['full_amplitude_s']
+            cells = [time_to_ratio(fb['cycles'], off['cycles'], s0, s1)
+                     for s0, s1 in ((t_full, 20.0), (20.0, 40.0), (40.0, 60.0))]
+            lines.append(f'| {b} | ' + ' | '.join('never' if c is None else f'{c:.1f}'
+                                                  for c in cells) + ' |')
+    wire = data.get('wire') or []
+    if wire:
+        lines += ['', '## Through the wire', '',
+                  "gait_node -> driver_node -> a pseudo-terminal -> sim_node's board model -> "
+                  'PyBullet, as separate processes in real time on this machine (what '
+                  'launch/hil.launch.py runs); the frame phase is whatever it is. '
+                  f'{args.get("warmup_s", 20):g} s warm-up, {args.get("measure_s", 8):g} s '
+                  'measured; "in process" is the median phase of the table above.', '',
+                  '| board | mode | peak | unfiltered | RMS | x peak | x RMS | in process, '
+                  'median phase |', '|---|---|---|---|---|---|---|---|']
+        table = data.get('table', ())
+        for w in wire:
+            off = next((o for o in wire if o['board'] == w['board'] and o['mode'] == 'off'),
+                       None)
+            inproc = next((e['peak_median'] for e in table
+                           if e['board'] == w['board'] and e['mode'] == w['mode']), None)
+            lines.append(
+                f"| {w['board']} {BOARDS[w['board']][0]} | {w['mode']} | {w['peak']:.1f} | "
+                f"{w['peak_unfiltered']:.1f} | {w['rms']:.1f} | "
+                f"{_fmt(off['peak'] / w['peak'] if off else None, suffix='x')} | "
+                f"{_fmt(off['rms'] / w['rms'] if off else None, suffix='x')} | "
+                f'{_fmt(inproc)} |')
+    text = '\n'.join(lines) + '\n'
+    if path == '-':
+        sys.stdout.write(text)
+    else:
+        with open(path, 'w', encoding='utf-8') as f:
+            f.write(text)
 
 
 if __name__ == '__main__':
