@@ -38,6 +38,9 @@ table for one robot takes minutes and does not depend on the number of processes
 
 import dataclasses
 import math
+import signal
+import threading
+import time
 
 import numpy as np
 from scipy.optimize import minimize
@@ -46,6 +49,7 @@ from snake_gait import serpenoid
 from snake_gait.params import GaitParams
 
 OBJECTIVE_P = 6
+_SIGNAL_POLL_S = 0.1   # a Ctrl-C or SIGTERM is acted on within this, s (run_cells)
 
 
 def objective_from_rates(rates_deg_s):
@@ -454,7 +458,6 @@ def _init_worker(counter):
 
 def _init_pool_worker(counter):
     """Set up a pool worker: Ctrl-C is the main process's to handle (it ends the pool)."""
-    import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _init_worker(counter)
 
@@ -473,6 +476,60 @@ def _terminate_workers(pool):
         if proc.is_alive():
             proc.kill()
     pool.shutdown(wait=False, cancel_futures=True)
+
+
+class _Signals:
+    """
+    SIGINT and SIGTERM taken at safe points while the pool runs (main thread only).
+
+    A KeyboardInterrupt raised at any bytecode could land inside concurrent.futures' own
+    locking (a future's condition, the pool's shutdown lock) and leave a lock held that
+    the pool's shutdown then waits for: snake-tune hung after a Ctrl-C. Here a signal is
+    only noted, and check() calls the handler that was installed before (Ctrl-C's
+    KeyboardInterrupt, snake-tune's SIGTERM) between two waits. While the workers start
+    (spawned: Python from the start, SIG_IGN only in their initializer) SIGINT is ignored,
+    and an ignored signal stays ignored across exec, so no worker dies half-started.
+    """
+
+    NUMS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.main = threading.current_thread() is threading.main_thread()
+        self.caught = []
+        self.previous = {}
+
+    def _note(self, signum, frame):
+        self.caught.append(signum)
+
+    def starting(self):
+        """Ignore SIGINT, note SIGTERM: the pool is about to spawn its workers."""
+        if self.main:
+            self.previous = {n: signal.getsignal(n) for n in self.NUMS}
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, self._note)
+
+    def running(self):
+        """Note both: the workers run (and ignore SIGINT themselves)."""
+        if self.main:
+            for n in self.NUMS:
+                signal.signal(n, self._note)
+
+    def restore(self):
+        """Put the previous handlers back."""
+        if self.main and self.previous:
+            for n, h in self.previous.items():
+                signal.signal(n, h)
+
+    def check(self):
+        """Act on a noted signal now, as the previous handler would (it raises)."""
+        if not self.caught:
+            return
+        signum = self.caught[0]
+        self.restore()
+        handler = self.previous.get(signum)
+        if callable(handler):
+            handler(signum, None)
+        raise KeyboardInterrupt()
 
 
 def run_cells(tasks, jobs=1, progress=None, heartbeat=None, heartbeat_s=15.0):
@@ -508,24 +565,35 @@ def run_cells(tasks, jobs=1, progress=None, heartbeat=None, heartbeat_s=15.0):
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
                                                   mp_context=ctx, initializer=_init_pool_worker,
                                                   initargs=(counter,))
+    signals = _Signals()
     try:
+        signals.starting()
         futures = {pool.submit(tune_cell, tasks[k]): k for k in order}
+        signals.running()
+        signals.check()
         pending = set(futures)
         done = 0
+        beat = time.monotonic() + heartbeat_s
         while pending:
             finished, pending = concurrent.futures.wait(
-                pending, timeout=heartbeat_s, return_when=concurrent.futures.FIRST_COMPLETED)
+                pending, timeout=_SIGNAL_POLL_S, return_when=concurrent.futures.FIRST_COMPLETED)
+            signals.check()
             for fut in finished:
                 k = futures[fut]
                 results[k] = fut.result()
                 done += 1
+                beat = time.monotonic() + heartbeat_s
                 if progress is not None:
                     progress(done, len(tasks), results[k])
-            if not finished and heartbeat is not None:
-                heartbeat(done, len(tasks), counter.value)
+            if time.monotonic() >= beat:
+                beat = time.monotonic() + heartbeat_s
+                if heartbeat is not None:
+                    heartbeat(done, len(tasks), counter.value)
     except BaseException:
+        signals.restore()
         _terminate_workers(pool)
         raise
+    signals.restore()
     pool.shutdown(wait=True)
     return results
 

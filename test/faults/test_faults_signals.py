@@ -115,3 +115,30 @@ def test_snake_tune_stops_within_2_s_with_no_worker_left_and_says_what_was_saved
     assert said == [f'snake-tune: {what}; 0/4 cells done, nothing saved: {out} was not '
                     'written'], stderr
     assert not out.exists() and not (tmp_path / 'table.yaml.part').exists()
+
+
+def test_snake_tune_ctrl_c_while_its_workers_start_ends_it(tmp_path):
+    # Ctrl-C as soon as the workers exist, before they have set up (a spawned worker runs
+    # Python from the start): no worker may die of it half-started and hang the pool.
+    out = tmp_path / 'table.yaml'
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'snake_sim.cli.tune', '--table', '--windings-deg', '30,45',
+         '--omegas', '1.5,3', '--jobs', '2', '--out', str(out), '--quiet'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=node_env(),
+        start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120.0
+        while len(_workers(proc.pid)) < 2 and proc.poll() is None and \
+                time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert proc.poll() is None
+        os.killpg(proc.pid, signal.SIGINT)
+        _stdout, stderr = proc.communicate(timeout=30)
+        group = _group(proc.pid)
+    finally:
+        for pid in _group(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.wait()
+    assert proc.returncode == 130 and group == [], stderr
+    assert 'Traceback' not in stderr and not out.exists(), stderr
