@@ -278,10 +278,11 @@ def command_chain():
     from launch_ros.substitutions import FindPackageShare
     params_file = LaunchConfiguration('params_file')
     joy_config = LaunchConfiguration('joy_config')
-    packaged_pad = PathJoinSubstitution(
-        [FindPackageShare(PACKAGE), 'config', 'teleop', [joy_config, '.yaml']])
+    # Jazzy's PathJoinSubstitution takes no nested lists (a part made of substitutions):
+    # the pad's file name is joined inside the expression instead.
+    teleop_dir = PathJoinSubstitution([FindPackageShare(PACKAGE), 'config', 'teleop'])
     pad_file = PythonExpression(["'", LaunchConfiguration('config_filepath'), "' or '",
-                                 packaged_pad, "'"])
+                                 teleop_dir, "/", joy_config, ".yaml'"])
     ros_log = ['--log-level', LaunchConfiguration('log_level')]
     joy_executable = PythonExpression(
         ["'game_controller_node' if '", joy_config, "' == 'game_controller' else 'joy_node'"])

@@ -180,28 +180,30 @@ class TestRobotLaunch(unittest.TestCase):
             self.assertEqual(self._state(protocol), 'active', protocol)
 
     def test_2_joint_commands_reach_the_wire(self):
-        errors = {p: [] for p in SNAKES}
-        seen = {p: [] for p in SNAKES}
+        taken = {p: [] for p in SNAKES}
 
         def sample():
             now = time.monotonic()
             for p in SNAKES:
-                wire = self._wire_angle(p)
-                seen[p].append(wire)
-                # The servo is where one of the last LAG_S of commands put it (the line,
-                # the move time and a loaded machine delay it; LSC at 9600 baud sends
-                # 17.5 frames/s).
-                with self.ros.lock:
-                    recent = [dict(zip(m.name, m.position))['joint_1_yaw']
-                              for t, m in self.commands[p] if now - t <= LAG_S]
-                errors[p].append(min(abs(wire - a) for a in recent))
+                taken[p].append((now, self._wire_angle(p)))
         self._drive(2.0)          # omega ramps up
         self._drive(4.0, sample=sample)
+        time.sleep(LAG_S)         # the commands that followed the last samples
         for p in SNAKES:
-            swing = max(seen[p]) - min(seen[p])
+            seen = [w for _t, w in taken[p]]
+            swing = max(seen) - min(seen)
             self.assertGreater(swing, 0.3, f'{p}: the servo did not follow the gait')
-            errors[p].sort()
-            median = errors[p][len(errors[p]) // 2]
+            # The servo is where one of the commands within LAG_S of the sample puts it:
+            # earlier ones (the line, the move time and a loaded machine delay it; LSC at
+            # 9600 baud sends 17.5 frames/s) or later ones (the driver's actuation chain
+            # sends each frame the target for when it takes effect, up to its lead ahead:
+            # docs/driver.md).
+            with self.ros.lock:
+                commands = [(t, dict(zip(m.name, m.position))['joint_1_yaw'])
+                            for t, m in self.commands[p]]
+            errors = sorted(min(abs(wire - a) for t, a in commands if abs(t - now) <= LAG_S)
+                            for now, wire in taken[p])
+            median = errors[len(errors) // 2]
             self.assertLess(median, 0.03, f'{p}: wire vs joint_commands, rad')
 
     def test_3_diagnostics_of_every_driver(self):
