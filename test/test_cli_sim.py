@@ -88,7 +88,7 @@ def test_pipeline_with_the_realistic_profile_runs_as_the_nodes_do(tmp_path):
     # The demo's path: 50 Hz gait commands, the late, noisy, gyro-only IMU and the LX-16A
     # servo model (deadband, resolution, backlash; config/profiles/realistic.yaml). Feedback
     # brings the head's swing well below off's within a few seconds of learning (6.7x over
-    # this 12 s run's steady cycles; the learning goes on after it: docs/results.md).
+    # this 12 s run's steady cycles; the learning goes on after it: docs/robot_path.md).
     out = tmp_path / 'res'
     rc = cli.main(['--compare', '--correction', 'feedback', '--pipeline', '--profile',
                    'realistic', '--duration-s', '12', '--no-camera', '--no-bag', '--no-video',

@@ -396,7 +396,10 @@ def markdown_nodes(data):
              '(lockstep) unless a section says otherwise. Profiles: ideal = exact IMU at 100 Hz '
              'with no delay; realistic = IMU at 100 Hz, 30 ms late, gyro noise 0.01 rad/s per '
              'sample, gyro bias 0.02 rad/s, no orientation, servo 6 rad/s '
-             '(config/profiles/realistic.yaml). x = off / this, in the same path and profile.',
+             '(config/profiles/realistic.yaml). x = off / this, in the same path and profile. '
+             "Lockstep is the simulation's ideal command path (each command followed from its "
+             'stamp, no servo frames); the robot\'s path (the driver\'s chain, a board, hobby '
+             'servos) is measured in [robot_path.md](robot_path.md).',
              '']
     head = ('| mode | peak deg/s (10 Hz) | x | peak unfiltered | x | RMS deg/s | x | '
             'heading drift deg/cycle |')

@@ -108,21 +108,23 @@ class TestRos2ControlRobotLaunch(unittest.TestCase):
         self._drive(3.0)          # omega ramps up; the hardware sends the gait's targets
         pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')
         self.assertEqual([p.node_name for p in pubs], ['topic_based_ros2_control_snake'])
-        errors, seen = [], []
+        taken = []
 
         def sample():
-            now = time.monotonic()
-            wire = (RIG['emulator'].position_us(0) - 1500.0) / US_PER_RAD
-            seen.append(wire)
-            with self.ros.lock:
-                recent = [dict(zip(m.name, m.position))['joint_1_yaw']
-                          for t, m in self.hw if now - t <= LAG_S]
-            if recent:
-                errors.append(min(abs(wire - a) for a in recent))
+            taken.append((time.monotonic(),
+                          (RIG['emulator'].position_us(0) - 1500.0) / US_PER_RAD))
         self._drive(4.0, sample=sample)
+        time.sleep(LAG_S)         # the commands that followed the last samples
+        seen = [w for _t, w in taken]
         self.assertGreater(max(seen) - min(seen), 0.2)     # the servo swings with the gait
+        # The servo is where one of the commands within LAG_S of the sample puts it: earlier
+        # ones (line, move time, load) or later ones (the driver's actuation chain sends each
+        # frame the target for when it takes effect, up to its lead ahead: docs/driver.md).
+        with self.ros.lock:
+            commands = [(t, dict(zip(m.name, m.position))['joint_1_yaw']) for t, m in self.hw]
+        errors = sorted(min(abs(wire - a) for t, a in commands if abs(t - now) <= LAG_S)
+                        for now, wire in taken)
         self.assertGreater(len(errors), 20)
-        errors.sort()
         self.assertLess(errors[len(errors) // 2], 0.02, errors[-5:])
         # What the hardware sent is what the gait computed.
         with self.ros.lock:
