@@ -282,7 +282,7 @@ def command_chain():
     # the pad's file name is joined inside the expression instead.
     teleop_dir = PathJoinSubstitution([FindPackageShare(PACKAGE), 'config', 'teleop'])
     pad_file = PythonExpression(["'", LaunchConfiguration('config_filepath'), "' or '",
-                                 teleop_dir, "/", joy_config, ".yaml'"])
+                                 teleop_dir, '/', joy_config, ".yaml'"])
     ros_log = ['--log-level', LaunchConfiguration('log_level')]
     joy_executable = PythonExpression(
         ["'game_controller_node' if '", joy_config, "' == 'game_controller' else 'joy_node'"])

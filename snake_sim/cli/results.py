@@ -398,7 +398,7 @@ def markdown_nodes(data):
              'sample, gyro bias 0.02 rad/s, no orientation, servo 6 rad/s '
              '(config/profiles/realistic.yaml). x = off / this, in the same path and profile. '
              "Lockstep is the simulation's ideal command path (each command followed from its "
-             'stamp, no servo frames); the robot\'s path (the driver\'s chain, a board, hobby '
+             "stamp, no servo frames); the robot's path (the driver's chain, a board, hobby "
              'servos) is measured in [robot_path.md](robot_path.md).',
              '']
     head = ('| mode | peak deg/s (10 Hz) | x | peak unfiltered | x | RMS deg/s | x | '
