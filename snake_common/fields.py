@@ -43,6 +43,9 @@ from snake_common.validation import finite, one_of, OutOfRange, range_text
 
 _IDENT = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
 
+# The `/**` section of config/snake.yaml goes to every node; a node may not use all of it.
+SHARED_PARAMETERS = ('n_segments',)
+
 
 @dataclasses.dataclass(frozen=True)
 class Dep:

@@ -39,7 +39,7 @@ import rclpy.utilities
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_node_name import validate_node_name
 from rclpy.validate_topic_name import validate_topic_name
-from snake_common.fields import describe, param_name, specs
+from snake_common.fields import describe, param_name, SHARED_PARAMETERS, specs
 from snake_common.renamed import RENAMED, renamed_message
 import yaml
 
@@ -47,8 +47,6 @@ RCLError = _rclpy.RCLError
 UnknownROSArgsError = _rclpy.UnknownROSArgsError
 # Longest wait of the spin loop before it looks at the stop flag, s.
 SPIN_PERIOD_S = 0.1
-# The `/**` section of config/snake.yaml goes to every node; a node may not use all of it.
-SHARED_PARAMETERS = ('n_segments',)
 
 
 def field_descriptor(name, spec, value, dynamic_typing=False):

@@ -49,6 +49,9 @@ RENAMED = {
     '--tail': '--tail-s',
     # snake-seek-pick
     '--height': '--height-m', '--width': '--width-m',
+    # snake-urdf
+    '--spacing': '--spacing-m', '--segment-mass': '--segment-mass-kg',
+    '--joint-limit': '--joint-limit-deg',
 }
 
 

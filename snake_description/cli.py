@@ -23,7 +23,7 @@ snake-urdf: print (or write) the snake's URDF, the one sim_node and RViz use.
 import math
 import sys
 
-from snake_common.cli_support import ArgumentParser, in_degrees, run_main
+from snake_common.cli_support import ArgumentParser, in_degrees, parse_args, run_main
 from snake_description.urdf import build_urdf, ROS2_CONTROL_HARDWARE
 
 
@@ -32,13 +32,17 @@ def main(argv=None):
     return run_main('snake-urdf', _main, argv)
 
 
-def _main(argv):
+def build_parser():
+    """Return the argument parser of snake-urdf."""
     ap = ArgumentParser(prog='snake-urdf',
                         description="Print the snake robot's URDF (generated).")
     ap.add_argument('--n-segments', type=int, default=9, help='segments (default 9)')
-    ap.add_argument('--spacing', type=float, default=0.11, help='joint spacing, m')
-    ap.add_argument('--segment-mass', type=float, default=0.2, help='kg per segment')
-    ap.add_argument('--joint-limit', type=float, default=90.0, help='+- deg, both axes')
+    ap.add_argument('--spacing-m', dest='spacing', type=float, default=0.11,
+                    help='joint spacing, m (default 0.11)')
+    ap.add_argument('--segment-mass-kg', dest='segment_mass', type=float, default=0.2,
+                    help='mass of a segment, kg (default 0.2)')
+    ap.add_argument('--joint-limit-deg', dest='joint_limit', type=float, default=90.0,
+                    help='+- deg, both axes (default 90)')
     ap.add_argument('--no-sensor-frames', action='store_true',
                     help='leave out the head camera and IMU frames')
     ap.add_argument('--ros2-control', choices=sorted(ROS2_CONTROL_HARDWARE), default=None,
@@ -50,7 +54,12 @@ def _main(argv):
                     help="the snake's ROS namespace: the topic-based hardware's topics are "
                          '/<namespace>/joint_commands and /<namespace>/joint_states')
     ap.add_argument('--out', default='-', help='file to write (default: standard output)')
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _main(argv):
+    ap = build_parser()
+    args = parse_args(ap, argv)
     try:
         text = build_urdf(n_segments=args.n_segments, spacing_m=args.spacing,
                           segment_length_m=min(0.10, args.spacing),
@@ -60,7 +69,7 @@ def _main(argv):
                           ros2_control=args.ros2_control,
                           ros2_control_topics=ros2_control_topics(args.namespace))
     except ValueError as e:
-        ap.error(in_degrees(e, {'joint_limit_rad': '--joint-limit'}))
+        ap.error(in_degrees(e, {'joint_limit_rad': '--joint-limit-deg'}))
     if args.out == '-':
         sys.stdout.write(text)
         return 0

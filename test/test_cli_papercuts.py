@@ -113,6 +113,19 @@ def test_seek_pick_sizes_have_units_and_the_old_names_are_refused(tmp_path, caps
     assert e.value.code == 2 and '--height-m' in capsys.readouterr().err
 
 
+def test_snake_urdf_flags_carry_their_units_and_the_old_names_say_the_new(capsys):
+    from snake_description.cli import main as urdf_main
+    assert urdf_main(['--spacing-m', '0.12', '--segment-mass-kg', '0.3',
+                      '--joint-limit-deg', '80']) == 0
+    assert '<robot name="snake">' in capsys.readouterr().out
+    for old, new in (('--spacing', '--spacing-m'), ('--segment-mass', '--segment-mass-kg'),
+                     ('--joint-limit', '--joint-limit-deg')):
+        with pytest.raises(SystemExit) as e:
+            urdf_main([old, '0.1'])
+        assert e.value.code == 2
+        assert f'{old} was renamed: use {new}' in capsys.readouterr().err
+
+
 def test_seek_refuses_no_camera_in_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         sim_main(['--task', 'seek', '--no-camera', '--out', str(tmp_path / 'seek')])

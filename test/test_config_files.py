@@ -24,8 +24,7 @@ import pathlib
 
 import pytest
 
-from snake_common.fields import param_name, specs
-from snake_common.node_support import SHARED_PARAMETERS
+from snake_common.fields import param_name, SHARED_PARAMETERS, specs
 from snake_driver.node_settings import DriverSettings
 from snake_gait.node_settings import GaitNodeSettings, TeleopNodeSettings
 from snake_gait.params import GaitParams

@@ -42,10 +42,11 @@ def test_every_new_name_in_the_table_exists():
     from snake_common.fields import param_name, specs
     from snake_driver.calibration import JOINT_KEYS
     from snake_sim.cli.replay import build_parser as replay_parser
+    from snake_description.cli import build_parser as urdf_parser
     from snake_seek.pick import build_parser as pick_parser
     from snake_sim.cli.sim import build_parser as sim_parser
     from test_config_files import NODES
-    flags = {flag for parser in (sim_parser(), replay_parser(), pick_parser())
+    flags = {flag for parser in (sim_parser(), replay_parser(), pick_parser(), urdf_parser())
              for flag in parser._option_string_actions}
     names = {param_name(f) for classes in NODES.values() for c in classes
              for f, _ in specs(c)} | set(JOINT_KEYS)

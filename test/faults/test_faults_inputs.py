@@ -178,7 +178,7 @@ def _usage(main, argv, capsys):
     (servo_main, ['sweep', 'joint_1_yaw', '--amplitude-deg', '500'], ['(0, 180] deg']),
     (sim_main, ['--alpha-deg', '200'], ['--alpha-deg 200 is not allowed', '[0, 90] deg']),
     (sim_main, ['--alpha-deg', '60', '--gamma-deg', '40'], ['100 deg', 'joint limit, 90 deg']),
-    (urdf_main, ['--joint-limit', '200'], ['--joint-limit 200', '(0, 180] deg']),
+    (urdf_main, ['--joint-limit-deg', '200'], ['--joint-limit-deg 200', '(0, 180] deg']),
     (tune_main, ['--omega', 'nan'], ['--omega']),
     (tune_main, ['--alpha-deg', '200'], ['200 is not allowed', '[0, 90] deg']),
     (replay_main, ['no_such_bag'], ['no_such_bag']),
