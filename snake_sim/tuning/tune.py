@@ -504,15 +504,20 @@ class _Signals:
     def starting(self):
         """Ignore SIGINT, note SIGTERM: the pool is about to spawn its workers."""
         if self.main:
-            self.previous = {n: signal.getsignal(n) for n in self.NUMS}
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-            signal.signal(signal.SIGTERM, self._note)
+            # getsignal is None for a handler not set from Python: left alone then.
+            self.previous = {n: h for n in self.NUMS
+                             if (h := signal.getsignal(n)) is not None}
+            if signal.SIGINT in self.previous:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+            if self.previous.get(signal.SIGTERM, signal.SIG_IGN) is not signal.SIG_IGN:
+                signal.signal(signal.SIGTERM, self._note)
 
     def running(self):
         """Note both: the workers run (and ignore SIGINT themselves)."""
         if self.main:
-            for n in self.NUMS:
-                signal.signal(n, self._note)
+            for n in self.previous:
+                if self.previous[n] is not signal.SIG_IGN:   # ignored stays ignored
+                    signal.signal(n, self._note)
 
     def restore(self):
         """Put the previous handlers back."""
