@@ -156,6 +156,15 @@ def time_to_ratio(corrected, off, start_s, end_s, ratio=10.0):
     return None
 
 
+def _step_cells(steps, board):
+    """Return the table cells of board's step runs: s to 10x after each of the three stages."""
+    off = next(s for s in steps if s['board'] == board and s['mode'] == 'off')
+    fb = next(s for s in steps if s['board'] == board and s['mode'] == 'feedback')
+    cells = [time_to_ratio(fb['cycles'], off['cycles'], s0, s1)
+             for s0, s1 in ((fb['full_amplitude_s'], 20.0), (20.0, 40.0), (40.0, 60.0))]
+    return ' | '.join('never' if c is None else f'{c:.1f}' for c in cells)
+
+
 def _pool(jobs, fn, n):
     if n <= 1:
         return [fn(j) for j in jobs]
@@ -256,13 +265,7 @@ def main(argv=None):
               'after alpha step |')
         print('|---|---|---|---|')
         for b in boards:
-            off = next(s for s in steps if s['board'] == b and s['mode'] == 'off')
-            fb = next(s for s in steps if s['board'] == b and s['mode'] == 'feedback')
-            t_full = fb['full_amplitude_s']
-            cells = [time_to_ratio(fb['cycles'], off['cycles'], s0, s1)
-                     for s0, s1 in ((t_full, 20.0), (20.0, 40.0), (40.0, 60.0))]
-            text = ' | '.join('never' if c is None else f'{c:.1f}' for c in cells)
-            print(f'| {b} | {text} |')
+            print(f'| {b} | {_step_cells(steps, b)} |')
     wire = []
     if a.wire:
         # One run at a time: real time needs the cores (each run has its own domain).
@@ -342,13 +345,7 @@ def _write_docs(path, data):
                   'after the alpha step |', '|---|---|---|---|']
         boards = sorted({s['board'] for s in steps}, key=list(BOARDS).index)
         for b in boards:
-            off = next(s for s in steps if s['board'] == b and s['mode'] == 'off')
-            fb = next(s for s in steps if s['board'] == b and s['mode'] == 'feedback')
-            t_full = fb['full_amplitude_s']
-            cells = [time_to_ratio(fb['cycles'], off['cycles'], s0, s1)
-                     for s0, s1 in ((t_full, 20.0), (20.0, 40.0), (40.0, 60.0))]
-            lines.append(f'| {b} | ' + ' | '.join('never' if c is None else f'{c:.1f}'
-                                                  for c in cells) + ' |')
+            lines.append(f'| {b} | {_step_cells(steps, b)} |')
     wire = data.get('wire') or []
     if wire:
         lines += ['', '## Through the wire', '',

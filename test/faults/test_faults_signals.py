@@ -75,15 +75,20 @@ def _group(pgrp):
     return sorted(p for p, (_, group, _) in _procs().items() if group == pgrp)
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_snake_tune_stops_within_2_s_with_no_worker_left_and_says_what_was_saved(
-        signum, tmp_path):
-    out = tmp_path / 'table.yaml'
-    proc = subprocess.Popen(
+def _start_tune(out):
+    """Start a 4-cell, 2-worker snake-tune writing out, in a session (group) of its own."""
+    return subprocess.Popen(
         [sys.executable, '-m', 'snake_sim.cli.tune', '--table', '--windings-deg', '30,45',
          '--omegas', '1.5,3', '--jobs', '2', '--out', str(out), '--quiet'],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=node_env(),
         start_new_session=True)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_snake_tune_stops_within_2_s_with_no_worker_left_and_says_what_was_saved(
+        signum, tmp_path):
+    out = tmp_path / 'table.yaml'
+    proc = _start_tune(out)
     try:
         deadline = time.monotonic() + 120.0
         workers = []
@@ -121,11 +126,7 @@ def test_snake_tune_ctrl_c_while_its_workers_start_ends_it(tmp_path):
     # Ctrl-C as soon as the workers exist, before they have set up (a spawned worker runs
     # Python from the start): no worker may die of it half-started and hang the pool.
     out = tmp_path / 'table.yaml'
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'snake_sim.cli.tune', '--table', '--windings-deg', '30,45',
-         '--omegas', '1.5,3', '--jobs', '2', '--out', str(out), '--quiet'],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=node_env(),
-        start_new_session=True)
+    proc = _start_tune(out)
     try:
         deadline = time.monotonic() + 120.0
         while len(_workers(proc.pid)) < 2 and proc.poll() is None and \
