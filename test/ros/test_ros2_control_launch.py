@@ -184,10 +184,15 @@ class TestRos2ControlLaunch(unittest.TestCase):
                              "ticks went out with the previous tick's velocities")
         # Every tick, exactly as computed (a dropped one would be a missing position).
         self.assertLessEqual(missing, 2, f'{missing} of {len(gait)} ticks never reached')
-        # Stamped by the controller_manager's update in sim time: not before the tick, and
-        # in time for sim_node to follow it (it trusts stamps up to 0.25 s old).
+        # Stamped by the controller_manager's update in sim time, in time for sim_node to
+        # follow it (it trusts stamps up to 0.25 s either side of its clock). Each process
+        # reads sim time from /clock (240 Hz) as it reaches it, so two processes' clocks differ
+        # by their delivery: a CI run saw the update's stamp two clock ticks (8.3 ms) before
+        # the gait's. Allowed: 50 ms before (a fifth of what sim_node trusts), and the median
+        # not before the tick.
         delays.sort()
-        self.assertGreaterEqual(delays[0], -1e-6, delays[:5])
+        self.assertGreater(delays[0], -0.05, delays[:5])
+        self.assertGreaterEqual(delays[len(delays) // 2], -1e-6, delays[:5])
         self.assertLess(delays[len(delays) // 2], 0.1, delays[-5:])
 
     def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
