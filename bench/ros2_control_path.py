@@ -18,23 +18,25 @@ Benchmark: the snake behind controller_manager against the direct path, through 
     source /opt/ros/jazzy/setup.bash && source /opt/ros/jazzy/loopback.sh
     make test-ros   # or colcon build: snake_robot installed in build/ros_ws
     source build/ros_ws/install/setup.bash
-    python3 bench/ros2_control_path.py [--modes off,tuned,feedback] [--paths direct,ros2_control]
-        [--warmup-s 20] [--measure-s 12] [--update-rate HZ] [--domain-id N]
-        [--out bench_out/ros2_control]
+    python3 bench/ros2_control_path.py [--modes off,tuned,feedback]
+        [--paths direct,trajectory,forward] [--warmup-s 20] [--measure-s 12]
+        [--update-rate HZ] [--domain-id N] [--out bench_out/ros2_control]
 
 Each run is `ros2 launch snake_robot sim.launch.py rviz:=false teleop:=false joy:=false
-ros2_control:=<false|true>` (the path a user runs: sim_node on /clock in real time, gait_node
-at 50 Hz; with ros2_control, ros2_control_node with TopicBasedSystem, the spawners, the
-forward position and velocity controllers) with a params_file of config/snake.yaml plus the
-thesis gait (alpha 41.04 deg, omega 1.25 pi rad/s), the run's head_correction, no watchdog,
-and sim_node's report (no camera, flat scene, report_warmup_s, run_duration_s). Figures: the
-head yaw rate (10 Hz low-passed peak, deg/s) and the speed (m/s) from sim_node's report.json
-(simulator ground truth: the robot has no such sensor), the correction ratio x = off / mode
-in the same path; and, through controller_manager, the added command delay: each command of
-gait_node (gait/joint_commands, stamped at its tick) against the first copy the hardware sent
-on joint_commands with the same positions, by the header stamps (sim time: when the
-controller_manager's update took it) and by arrival at this script. Real time on a shared
-machine: the figures depend on its load. Prints the table; asserts nothing.
+ros2_control:=<false|true> ros2_control_stream:=<trajectory|forward>` (the path a user runs:
+sim_node on /clock in real time, gait_node at 50 Hz; with ros2_control, ros2_control_node
+with TopicBasedSystem and the spawners; the gait's stream goes to gait_trajectory_controller
+(path trajectory) or to the forward position and velocity controllers (path forward)) with
+a params_file of config/snake.yaml plus the thesis gait (alpha 41.04 deg, omega 1.25 pi
+rad/s), the run's head_correction, no watchdog, and sim_node's report (no camera, flat
+scene, report_warmup_s, run_duration_s). Figures: the head yaw rate (10 Hz low-passed peak,
+deg/s) and the speed (m/s) from sim_node's report.json (simulator ground truth: the robot
+has no such sensor), the correction ratio x = off / mode in the same path; and, through
+controller_manager, the effective command delay and the command error (DelayProbe): each
+command the hardware sent on joint_commands (stamped in sim time by the controller_manager's
+update) against the gait's target for that time (gait/joint_commands, stamped at its tick,
+moved along its velocities). Real time on a shared machine: the figures depend on its load.
+Prints the table; asserts nothing.
 """
 
 import argparse
@@ -52,7 +54,7 @@ import yaml
 THESIS_ALPHA_RAD = math.radians(41.04)
 THESIS_OMEGA_RAD_S = 1.25 * math.pi
 MODES = ('off', 'tuned', 'feedback')
-PATHS = ('direct', 'ros2_control')
+PATHS = ('direct', 'trajectory', 'forward')
 
 
 def _params_file(path, mode, report_path, warmup_s, measure_s):
@@ -73,7 +75,16 @@ def _params_file(path, mode, report_path, warmup_s, measure_s):
 
 
 class DelayProbe:
-    """gait/joint_commands against the hardware's joint_commands, matched by positions."""
+    """
+    gait/joint_commands against the hardware's joint_commands: the effective command delay.
+
+    For each command the hardware sent (stamped t), the gait's target for t is the newest
+    tick stamped at or before t, moved along its velocities to t (as sim_node follows a
+    command); the delay d is the least-squares fit of hardware = gait target at (t - d) over
+    the joints. The forward stream sends a tick's positions unchanged, so there d is the time
+    from the tick to the update that took it; the trajectory stream sends what the
+    controller sampled for its update, so d is about 0 when it is right.
+    """
 
     def __init__(self):
         import rclpy
@@ -83,10 +94,8 @@ class DelayProbe:
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node('ros2_control_delay_probe', context=self.context)
-        self.gait = {}          # positions -> (stamp s, arrival s)
-        self.delays = []        # (stamp difference s, arrival difference s) of first copies
-        self.copies = 0
-        self._seen = set()
+        self.ticks = []         # (stamp s, arrival s, {name: (position, velocity)})
+        self.sent = []          # (stamp s, arrival s, {name: position})
         qos = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
         self.node.create_subscription(JointState, '/snake/gait/joint_commands',
                                       self._on_gait, qos)
@@ -97,6 +106,10 @@ class DelayProbe:
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
+    @property
+    def copies(self):
+        return len(self.sent)
+
     def _spin(self):
         while not self._stop.is_set():
             self.executor.spin_once(timeout_sec=0.05)
@@ -106,19 +119,29 @@ class DelayProbe:
         return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
     def _on_gait(self, msg):
-        self.gait[tuple(msg.position)] = (self._stamp(msg), time.monotonic())
-        if len(self.gait) > 2000:
-            for key in list(self.gait)[:1000]:
-                del self.gait[key]
+        if len(msg.velocity) == len(msg.position) == len(msg.name):
+            self.ticks.append((self._stamp(msg), time.monotonic(),
+                               dict(zip(msg.name, zip(msg.position, msg.velocity)))))
 
     def _on_hw(self, msg):
-        key = tuple(msg.position)
-        self.copies += 1
-        if key in self._seen or key not in self.gait:
-            return
-        self._seen.add(key)
-        stamp, arrival = self.gait[key]
-        self.delays.append((self._stamp(msg) - stamp, time.monotonic() - arrival))
+        if len(msg.position) == len(msg.name):
+            self.sent.append((self._stamp(msg), time.monotonic(),
+                              dict(zip(msg.name, msg.position))))
+
+    @property
+    def delays(self):
+        """Return [(delay s, RMS error rad against the gait's target)] of every command."""
+        import bisect
+        from snake_gait.ros2_control import stream_error
+        stamps = [t[0] for t in self.ticks]
+        out = []
+        for t, _arrival, pos in self.sent:
+            i = bisect.bisect_right(stamps, t + 1e-9) - 1
+            if 1 <= i < len(self.ticks) - 1:          # inside the gait's stream, not its ends
+                e = stream_error(self.ticks[i][0], self.ticks[i][2], t, pos)
+                if e is not None:
+                    out.append(e)
+        return out
 
     def close(self):
         import rclpy
@@ -150,7 +173,7 @@ def _controllers_file(path, update_rate):
     return path
 
 
-def run(path, mode, out_dir, warmup_s, measure_s, update_rate=None):
+def run(path, mode, out_dir, warmup_s, measure_s, update_rate=None, sim_time=True):
     """Run one launch; return (report dict, delays list or None, copies sent)."""
     os.makedirs(out_dir, exist_ok=True)
     report = os.path.abspath(os.path.join(out_dir, 'report.json'))
@@ -159,13 +182,17 @@ def run(path, mode, out_dir, warmup_s, measure_s, update_rate=None):
     params = _params_file(os.path.join(out_dir, 'params.yaml'), mode, report, warmup_s,
                           measure_s)
     cmd = ['ros2', 'launch', 'snake_robot', 'sim.launch.py', 'rviz:=false', 'teleop:=false',
-           'joy:=false', f'ros2_control:={"true" if path == "ros2_control" else "false"}',
+           'joy:=false', f'ros2_control:={"false" if path == "direct" else "true"}',
            f'params_file:={params}']
-    if update_rate and path == 'ros2_control':
+    if path != 'direct':
+        cmd.append(f'ros2_control_stream:={path}')
+    if not sim_time:
+        cmd.append('use_sim_time:=false')
+    if update_rate and path != 'direct':
         cmd.append('controllers_file:=' + _controllers_file(
             os.path.join(out_dir, 'controllers.yaml'), update_rate))
     log = open(os.path.join(out_dir, 'launch.log'), 'w')
-    probe = DelayProbe() if path == 'ros2_control' else None
+    probe = None if path == 'direct' else DelayProbe()
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
         deadline = time.monotonic() + 90.0 + 3.0 * (warmup_s + measure_s)
@@ -192,9 +219,11 @@ def _stats_ms(values):
     v = sorted(values)
     if not v:
         return 'none matched'
-    pct = v[min(len(v) - 1, int(0.95 * len(v)))]
-    return (f'mean {1e3 * sum(v) / len(v):.1f}, p95 {1e3 * pct:.1f}, max {1e3 * v[-1]:.1f} '
-            f'(n {len(v)})')
+
+    def pct(q):
+        return 1e3 * v[min(len(v) - 1, int(q * len(v)))]
+    return (f'mean {1e3 * sum(v) / len(v):.1f}, p5 {pct(0.05):.1f}, median {pct(0.5):.1f}, '
+            f'p95 {pct(0.95):.1f}, max {1e3 * v[-1]:.1f} (n {len(v)})')
 
 
 def main(argv=None):
@@ -206,6 +235,9 @@ def main(argv=None):
     ap.add_argument('--measure-s', dest='measure', type=float, default=12.0)
     ap.add_argument('--update-rate', type=float, default=None,
                     help="controller_manager's update_rate, Hz (default: the controllers file's)")
+    ap.add_argument('--wall-clock', action='store_true',
+                    help='use_sim_time:=false: every node on the system clock, as on the robot '
+                    '(sim_node maps the stamps onto simulation time); default: /clock')
     ap.add_argument('--domain-id', type=int, default=None,
                     help='ROS_DOMAIN_ID of the runs (default: the environment)')
     ap.add_argument('--out', default='bench_out/ros2_control')
@@ -224,7 +256,8 @@ def main(argv=None):
             t0 = time.monotonic()
             try:
                 data, delays, copies = run(path, mode, os.path.join(args.out, path, mode),
-                                           args.warmup, args.measure, args.update_rate)
+                                           args.warmup, args.measure, args.update_rate,
+                                           not args.wall_clock)
             except RuntimeError as e:
                 print(f'  {path} {mode}: FAILED: {e}', flush=True)
                 return 1
@@ -235,9 +268,9 @@ def main(argv=None):
                     f'rtf {data.get("real_time_factor") or 0:.2f}  '
                     f'({time.monotonic() - t0:.0f} s wall)')
             if delays is not None:
-                line += (f'\n      delay by stamp ms: {_stats_ms([d[0] for d in delays])}'
-                         f'\n      delay by arrival ms: {_stats_ms([d[1] for d in delays])}'
-                         f'; {copies} commands sent by the hardware')
+                line += (f'\n      effective delay ms: {_stats_ms([d[0] for d in delays])}'
+                         "\n      error against the gait's target, mrad: "
+                         f'{_stats_ms([d[1] for d in delays])}; {copies} commands sent')
             print(line, flush=True)
     print('\n| path | mode | peak deg/s (10 Hz) | x off | speed m/s | ratio of x to direct '
           '| speed vs direct |')

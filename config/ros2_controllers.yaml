@@ -13,8 +13,13 @@
     update_rate: 100
     joint_state_broadcaster:
       type: joint_state_broadcaster/JointStateBroadcaster
-    # The gait's stream (gait_node forward_command_topic and forward_velocity_topic): both
-    # active together, switched together.
+    # The gait's stream (gait_node trajectory_topic): a segment per gait tick, sampled at
+    # every update (ros2_control_stream:=trajectory, the default).
+    gait_trajectory_controller:
+      type: joint_trajectory_controller/JointTrajectoryController
+    # The gait's stream as forward commands (ros2_control_stream:=forward: gait_node
+    # forward_command_topic and forward_velocity_topic): both active together, switched
+    # together. Each update sends the newest tick's targets as they are.
     forward_position_controller:
       type: position_controllers/JointGroupPositionController
     forward_velocity_controller:
@@ -42,6 +47,24 @@
              joint_7_yaw, joint_8_yaw, joint_1_pitch, joint_2_pitch, joint_3_pitch,
              joint_4_pitch, joint_5_pitch, joint_6_pitch, joint_7_pitch, joint_8_pitch]
 
+/**/gait_trajectory_controller:
+  ros__parameters:
+    joints: [joint_1_yaw, joint_2_yaw, joint_3_yaw, joint_4_yaw, joint_5_yaw, joint_6_yaw,
+             joint_7_yaw, joint_8_yaw, joint_1_pitch, joint_2_pitch, joint_3_pitch,
+             joint_4_pitch, joint_5_pitch, joint_6_pitch, joint_7_pitch, joint_8_pitch]
+    command_interfaces: [position, velocity]
+    state_interfaces: [position, velocity]
+    # The stream is the plan: a new segment starts from the last command, not from what the
+    # servos report (open loop, no PID: the servos close their own loops).
+    open_loop_control: true
+    set_last_command_interface_value_as_state_on_activation: true
+    # Every segment ends moving (the gait does not stop between ticks).
+    allow_nonzero_velocity_at_trajectory_end: true
+    interpolation_method: splines
+    constraints:
+      goal_time: 0.0                  # 0.0: no deadline check
+      stopped_velocity_tolerance: 0.0
+
 /**/joint_trajectory_controller:
   ros__parameters:
     joints: [joint_1_yaw, joint_2_yaw, joint_3_yaw, joint_4_yaw, joint_5_yaw, joint_6_yaw,
@@ -62,11 +85,14 @@
       goal_time: 0.0                  # 0.0: no deadline check
       stopped_velocity_tolerance: 0.0
 
-# gait_node with ros2_control:=true (the launch files give it this file after params_file):
-# the gait's positions and velocities to the forward pair, and paused while they are not
-# active (a posture move), resuming from joint_states at the servo speed.
+# gait_node with ros2_control:=true (the launch files give it this file after params_file,
+# then the stream's own file: config/ros2_control_trajectory.yaml or
+# ros2_control_forward.yaml): paused while its stream's controller is not active (a posture
+# move), resuming from joint_states at the servo speed.
 /**/gait_node:
   ros__parameters:
-    forward_command_topic: forward_position_controller/commands
-    forward_velocity_topic: forward_velocity_controller/commands
+    # joint_trajectory_controller commands its trajectory one update period ahead (it writes
+    # the point for the next update): 1 / update_rate above, so that what each update sends
+    # is the gait's target for the update's own time, which the hardware stamps it with.
+    trajectory_stamp_offset_s: 0.01
     controller_manager: controller_manager

@@ -334,8 +334,19 @@ def seek_nodes():
     ]
 
 
-def ros2_control_arguments():
-    """Return the DeclareLaunchArgument actions of the ros2_control mode (both launch files)."""
+# ros2_control_stream -> the controllers that carry the gait's stream (active together).
+ROS2_CONTROL_STREAMS = {
+    'trajectory': ('gait_trajectory_controller',),
+    'forward': ('forward_position_controller', 'forward_velocity_controller'),
+}
+
+
+def ros2_control_arguments(stream_default='trajectory'):
+    """
+    Return the DeclareLaunchArgument actions of the ros2_control mode (both launch files).
+
+    stream_default: ros2_control_stream's default (a value or a substitution).
+    """
     from launch.actions import DeclareLaunchArgument
     from launch.substitutions import PathJoinSubstitution
     from launch_ros.substitutions import FindPackageShare
@@ -344,9 +355,22 @@ def ros2_control_arguments():
             'ros2_control', default_value='false', choices=['true', 'false'],
             description='true: the snake behind ros2_control (docs/ros2_control.md): the URDF '
                         'gets a <ros2_control> block, ros2_control_node and the spawners run, '
-                        'gait_node feeds forward_position_controller and '
-                        'forward_velocity_controller, and the hardware talks to sim_node or '
-                        'driver_node on joint_commands and joint_states'),
+                        'gait_node feeds the controller of ros2_control_stream, and the '
+                        'hardware talks to sim_node or driver_node on joint_commands and '
+                        'joint_states'),
+        DeclareLaunchArgument(
+            'ros2_control_stream', default_value=stream_default,
+            choices=['forward', 'trajectory'],   # ROS2_CONTROL_STREAMS (test_launch_files)
+            description='ros2_control: how the gait reaches the hardware. trajectory: '
+                        'gait_trajectory_controller (a segment per gait tick, sampled at '
+                        "every update: each update sends the gait's target for its own "
+                        'time); forward: forward_position_controller and '
+                        "forward_velocity_controller (each update sends the newest tick's "
+                        'targets as they are). The other stays loaded, inactive. Default: '
+                        'trajectory on the system clock; on /clock (use_sim_time) forward, '
+                        "since the simulation's clock moves in physics steps (4.2 ms) and the "
+                        "controller_manager's update and its hardware's stamp can read "
+                        'different ones (docs/ros2_control.md)'),
         DeclareLaunchArgument(
             'ros2_control_hardware', default_value='topic',
             # snake_description.urdf.ROS2_CONTROL_HARDWARE (test_launch_files checks it)
@@ -396,8 +420,9 @@ def ros2_control_nodes(context):
 
     For an OpaqueFunction inside the namespaced group: controller_manager reads the URDF on
     robot_description in its own namespace (the snake's, where robot_state_publisher
-    publishes it) and the controllers file; joint_state_broadcaster and the forward pair start
-    active, joint_trajectory_controller inactive (switch_controllers swaps them).
+    publishes it) and the controllers file; joint_state_broadcaster and the gait's stream
+    (ROS2_CONTROL_STREAMS[ros2_control_stream]) start active, the other stream and
+    joint_trajectory_controller inactive (switch_controllers swaps them).
     """
     from launch.conditions import IfCondition
     from launch.substitutions import LaunchConfiguration
@@ -411,6 +436,10 @@ def ros2_control_nodes(context):
     namespace = '/' + LaunchConfiguration('namespace').perform(context).strip('/')
     namespace = '' if namespace == '/' else namespace
 
+    stream = LaunchConfiguration('ros2_control_stream').perform(context)
+    active = ROS2_CONTROL_STREAMS[stream]
+    inactive = [c for k, cs in ROS2_CONTROL_STREAMS.items() if k != stream for c in cs]
+
     def spawner(*names):
         return Node(package='controller_manager', executable='spawner', output='screen',
                     arguments=[*names, '--controller-manager', 'controller_manager',
@@ -422,9 +451,8 @@ def ros2_control_nodes(context):
              # robot_state_publisher's, with the <ros2_control> block (absolute: explicit).
              remappings=[('robot_description', f'{namespace}/robot_description')],
              ros_arguments=ros_log),
-        spawner('joint_state_broadcaster', 'forward_position_controller',
-                'forward_velocity_controller', '--activate-as-group'),
-        spawner('joint_trajectory_controller', '--inactive'),
+        spawner('joint_state_broadcaster', *active, '--activate-as-group'),
+        spawner(*inactive, 'joint_trajectory_controller', '--inactive'),
     ]
 
 
@@ -433,13 +461,20 @@ def gait_ros2_control_parameters():
     Return gait_node's parameter files and remapping for the launch argument ros2_control.
 
     (params_file, then the controllers file's /**/gait_node section when ros2_control is true:
-    the forward topics and controller_manager), and joint_commands -> gait/joint_commands when
-    true: the hardware publishes joint_commands then.
+    controller_manager, then config/ros2_control_<ros2_control_stream>.yaml: the stream's
+    topics), and joint_commands -> gait/joint_commands when true: the hardware publishes
+    joint_commands then.
     """
-    from launch.substitutions import LaunchConfiguration, PythonExpression
+    from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+    from launch.substitutions import PythonExpression
+    from launch_ros.substitutions import FindPackageShare
     on = LaunchConfiguration('ros2_control')
     second = PythonExpression(["'", LaunchConfiguration('controllers_file'), "' if '", on,
                                "' == 'true' else '", LaunchConfiguration('params_file'), "'"])
+    config_dir = PathJoinSubstitution([FindPackageShare(PACKAGE), 'config'])
+    third = PythonExpression(["'", config_dir, '/ros2_control_',
+                              LaunchConfiguration('ros2_control_stream'), ".yaml' if '", on,
+                              "' == 'true' else '", second, "'"])
     topic = PythonExpression(["'gait/joint_commands' if '", on,
                               "' == 'true' else 'joint_commands'"])
-    return [LaunchConfiguration('params_file'), second], [('joint_commands', topic)]
+    return [LaunchConfiguration('params_file'), second, third], [('joint_commands', topic)]

@@ -22,10 +22,10 @@ for ros2_control, optionally (off by default) std_msgs/Float64MultiArray on
 forward_command_topic (positions) and forward_velocity_topic (velocities) and
 trajectory_msgs/JointTrajectory on trajectory_topic, in the joint order of controller_joints
 (docs/gait.md, "ros2_control"). With controller_manager set it asks that controller_manager
-whether forward_command_topic's controller is active; while it is not (a posture move of
-another controller), the forward topics are silent and the gait resumes from joint_states at
-the servo speed (docs/ros2_control.md). The logic is in snake_gait.loop (and the generator it
-drives); this node only wires it up.
+whether forward_command_topic's controller (else trajectory_topic's) is active; while it is
+not (a posture move of another controller), those topics are silent and the gait resumes from
+joint_states at the servo speed (docs/ros2_control.md). The logic is in snake_gait.loop (and
+the generator it drives); this node only wires it up.
 """
 
 import dataclasses
@@ -49,7 +49,8 @@ from snake_gait.messages import gait_state, joint_commands, rclpy_types
 from snake_gait.messages import STATE_NAMES  # noqa: F401 - gait/state's names, as before
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.params import GaitParams
-from snake_gait.ros2_control import controller_order, reorder
+from snake_gait.ros2_control import controller_order, reorder, stream_segment
+from snake_gait.ros2_control import STREAM_TICKS
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -243,18 +244,27 @@ class GaitNode(Node):
             if pub is not None:
                 pub.publish(Float64MultiArray(data=positions))
         pub = self._ctrl_pubs.get('trajectory_topic')
-        if pub is not None:
-            traj = JointTrajectory()
-            traj.header.stamp = cmd.header.stamp
-            traj.joint_names = [cmd.name[i] for i in order]
-            # One point, reached one tick from now: the controller streams it.
-            period_ns = int(1e9 / self._settings.rate_hz)
-            point = JointTrajectoryPoint(positions=positions,
-                                         velocities=reorder(cmd.velocity, order))
-            point.time_from_start.sec, point.time_from_start.nanosec = divmod(period_ns,
-                                                                              10**9)
-            traj.points = [point]
-            pub.publish(traj)
+        if pub is not None and self._ctrl_active:
+            pub.publish(self._trajectory(cmd, order))
+
+    def _trajectory(self, cmd, order):
+        # One tick's segment, streamed: the controller samples it at every update, so what
+        # leaves an update is the gait's target for that update (stream_segment), stamped
+        # late by the controller's one-update lead.
+        now, ahead = stream_segment(reorder(cmd.position, order), reorder(cmd.velocity, order),
+                                    1.0 / self._settings.rate_hz, self._params.joint_limit_rad)
+        traj = JointTrajectory()
+        stamp_ns = (cmd.header.stamp.sec * 10**9 + cmd.header.stamp.nanosec +
+                    int(round(self._settings.trajectory_stamp_offset_s * 1e9)))
+        if cmd.header.stamp.sec or cmd.header.stamp.nanosec:   # 0: "now" to the controller
+            traj.header.stamp.sec, traj.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+        traj.joint_names = [cmd.name[i] for i in order]
+        horizon_ns = int(round(STREAM_TICKS * 1e9 / self._settings.rate_hz))
+        first = JointTrajectoryPoint(positions=now[0], velocities=now[1])
+        last = JointTrajectoryPoint(positions=ahead[0], velocities=ahead[1])
+        last.time_from_start.sec, last.time_from_start.nanosec = divmod(horizon_ns, 10**9)
+        traj.points = [first, last]
+        return traj
 
     # Is the forward controller active? (controller_manager set) ---------------------------
     def _init_controller_watch(self):
@@ -286,8 +296,11 @@ class GaitNode(Node):
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _watched_controller(self):
-        # 'forward_position_controller/commands' -> 'forward_position_controller'
-        parts = self._settings.forward_command_topic.strip().strip('/').split('/')
+        # 'forward_position_controller/commands' -> 'forward_position_controller'; the
+        # trajectory stream's controller when there is no forward stream.
+        topic = (self._settings.forward_command_topic.strip() or
+                 self._settings.trajectory_topic.strip())
+        parts = topic.strip('/').split('/')
         return parts[-2] if len(parts) >= 2 else parts[0]
 
     def _on_joint_states(self, msg):

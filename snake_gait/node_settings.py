@@ -49,14 +49,20 @@ class GaitNodeSettings:
         '', 'ros2_control: also publish the targets as trajectory_msgs/JointTrajectory here '
         "(joint_trajectory_controller, e.g. 'joint_trajectory_controller/joint_trajectory')",
         note="'' = off")
+    trajectory_stamp_offset_s: float = field(
+        0.0, "ros2_control: trajectory_topic's header stamp is the tick's plus this. "
+        'joint_trajectory_controller commands, at each update, its trajectory one update '
+        'period ahead: with this set to that period (1 / update_rate) each update sends the '
+        "gait's target for the update's own time", 's', 0.0, 1.0)
     forward_velocity_topic: str = field(
         '', 'ros2_control: also publish the target velocities as std_msgs/Float64MultiArray '
         "here (a velocity forward_command_controller, e.g. 'forward_velocity_controller/"
         "commands'), with forward_command_topic's positions", note="'' = off")
     controller_manager: str = field(
         '', 'ros2_control: the controller_manager to ask (list_controllers, 5 Hz) whether '
-        "forward_command_topic's controller is active; while it is not, the forward topics "
-        'are silent and the gait resumes from joint_states at the servo speed',
+        "forward_command_topic's controller (else trajectory_topic's) is active; while it is "
+        'not, those topics are silent and the gait resumes from joint_states at the servo '
+        'speed',
         note="'' = always publish", read_only=True)
     controller_joints: tuple = field(
         (), 'ros2_control: the joints of the controller, in its order (its `joints` '

@@ -22,6 +22,10 @@ trajectory_msgs/JointTrajectory on <controller>/joint_trajectory: joint names an
 controller_order maps the gait's joints to the order the controller is configured with.
 """
 
+import math
+
+STREAM_TICKS = 2   # a streamed segment reaches this many gait ticks ahead
+
 
 def controller_order(controller_joints, gait_joints):
     """
@@ -48,3 +52,46 @@ def controller_order(controller_joints, gait_joints):
 def reorder(values, order):
     """Return [values[i] for i in order] as floats."""
     return [float(values[i]) for i in order]
+
+
+def stream_segment(positions, velocities, period_s, limit_rad):
+    """
+    Return the two points (positions, velocities) of one tick's streamed trajectory segment.
+
+    The first is the tick's targets at the tick; the second STREAM_TICKS periods (s) on, along
+    the tick's velocities (rad/s): a straight line, as sim_node and driver_node extrapolate a
+    command, so a joint_trajectory_controller that samples the segment at its own update
+    sends the gait's target for that update, not a tick-old one. Where the line would leave
+    +-limit_rad the second point stops at the limit with velocity 0.
+    """
+    horizon_s = STREAM_TICKS * period_s
+    ahead, ahead_v = [], []
+    for p, v in zip(positions, velocities):
+        q = float(p) + float(v) * horizon_s
+        if abs(q) > limit_rad:
+            q, v = max(-limit_rad, min(limit_rad, q)), 0.0
+        ahead.append(q)
+        ahead_v.append(float(v))
+    return (list(map(float, positions)), list(map(float, velocities))), (ahead, ahead_v)
+
+
+def stream_error(tick_s, tick, sent_s, sent):
+    """
+    Return (delay s, RMS error rad) of one command sent at sent_s against the gait's stream.
+
+    tick is the newest gait tick at or before sent_s ({joint: (position rad, velocity
+    rad/s)}, stamped tick_s), sent the command's {joint: position rad}. The gait's target for
+    sent_s is the tick moved along its velocities (as sim_node and driver_node follow a
+    command); the delay is the least-squares d of sent = target at (sent_s - d) over the
+    joints: a tick sent unchanged at an update is that long late. None where no joint moves.
+    """
+    num = den = sq = 0.0
+    n = 0
+    for name, p in sent.items():
+        if name in tick:
+            q, v = tick[name]
+            e = q + v * (sent_s - tick_s) - p
+            num, den, sq, n = num + e * v, den + v * v, sq + e * e, n + 1
+    if den <= 1e-6:
+        return None
+    return num / den, math.sqrt(sq / n)

@@ -30,7 +30,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from snake_gait.commands import default_cmd_vel_gains  # noqa: E402
 from snake_gait.gait_node import GaitNode  # noqa: E402
-from snake_gait.ros2_control import controller_order  # noqa: E402
+from snake_gait.ros2_control import controller_order, stream_error  # noqa: E402
+from snake_gait.ros2_control import stream_segment  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
@@ -55,21 +56,48 @@ def test_off_by_default_then_both_shapes_in_controller_order(ros):
     node.set_parameters([
         Parameter('controller_joints', value=ORDER),
         Parameter('forward_command_topic', value='forward_position_controller/commands'),
-        Parameter('trajectory_topic', value='joint_trajectory_controller/joint_trajectory')])
+        Parameter('trajectory_topic', value='joint_trajectory_controller/joint_trajectory'),
+        Parameter('trajectory_stamp_offset_s', value=0.01)])
     assert ros.spin_until(lambda: len(fwd) > 5 and len(traj) > 5, 5.0)
-    # Same tick: the newest of each carries the same targets.
+    # Same tick: the newest of each carries the same targets, the trajectory stamped 10 ms
+    # late (the controller's one-update lead).
     ros.spin_for(0.0)
-    by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in cmds}
+    by_stamp = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for m in cmds}
     t = traj[-1]
-    cmd = by_stamp[(t.header.stamp.sec, t.header.stamp.nanosec)]
+    cmd = by_stamp[t.header.stamp.sec * 10**9 + t.header.stamp.nanosec - 10_000_000]
     pos = dict(zip(cmd.name, cmd.position))
+    vel = dict(zip(cmd.name, cmd.velocity))
     assert t.joint_names == ORDER
-    assert list(t.points[0].positions) == pytest.approx([pos[n] for n in ORDER])
-    assert t.points[0].time_from_start.nanosec == 20_000_000     # one tick at 50 Hz
-    assert any(abs(v) > 0.05 for v in t.points[0].velocities)
+    # A segment: the tick's targets now, and two ticks on along their velocities.
+    first, last = t.points
+    assert (first.time_from_start.sec, first.time_from_start.nanosec) == (0, 0)
+    assert list(first.positions) == pytest.approx([pos[n] for n in ORDER])
+    assert list(first.velocities) == pytest.approx([vel[n] for n in ORDER])
+    assert any(abs(v) > 0.05 for v in first.velocities)
+    assert (last.time_from_start.sec, last.time_from_start.nanosec) == (0, 40_000_000)
+    assert list(last.positions) == pytest.approx([pos[n] + 0.04 * vel[n] for n in ORDER])
+    assert list(last.velocities) == pytest.approx(list(first.velocities))
     assert len(fwd[-1].data) == len(ORDER)
     assert any(list(f.data) == pytest.approx([dict(zip(c.name, c.position))[n] for n in ORDER])
                for f in fwd[-3:] for c in cmds[-5:])
+
+
+def test_a_streamed_segment_stops_at_the_joint_limit():
+    now, ahead = stream_segment([0.5, 1.5, -1.5], [1.0, 2.0, -2.0], 0.02, 1.5708)
+    assert now == ([0.5, 1.5, -1.5], [1.0, 2.0, -2.0])
+    assert ahead[0] == pytest.approx([0.54, 1.5708, -1.5708])
+    assert ahead[1] == [1.0, 0.0, 0.0]       # held at the limit, not driven past it
+
+
+def test_stream_error_measures_how_late_a_sent_command_is():
+    tick = {'a': (0.1, 2.0), 'b': (-0.2, -1.0)}
+    # The tick's positions sent unchanged 10 ms after it: 10 ms late.
+    d, rms = stream_error(1.0, tick, 1.01, {'a': 0.1, 'b': -0.2})
+    assert d == pytest.approx(0.01) and rms == pytest.approx(math.sqrt((0.02**2 + 0.01**2) / 2))
+    # The tick's target for the send time: on time, no error.
+    d, rms = stream_error(1.0, tick, 1.01, {'a': 0.12, 'b': -0.21})
+    assert d == pytest.approx(0.0, abs=1e-12) and rms == pytest.approx(0.0, abs=1e-12)
+    assert stream_error(1.0, {'a': (0.1, 0.0)}, 1.01, {'a': 0.1}) is None   # nothing moves
 
 
 def test_controller_joints_refused_with_the_name():

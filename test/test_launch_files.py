@@ -36,7 +36,7 @@ RVIZ = ROOT / 'rviz' / 'snake.rviz'
 # the node switches the replay recipes use (docs/rosbag.md).
 COMMON = {'namespace', 'params_file', 'use_sim_time', 'joy_config', 'rviz', 'log_level',
           'teleop', 'joy', 'gait_node', 'seek', 'joy_dev', 'config_filepath', 'ros2_control',
-          'ros2_control_hardware', 'controllers_file'}
+          'ros2_control_hardware', 'ros2_control_stream', 'controllers_file'}
 EXPECTED_ARGUMENTS = {
     'sim.launch.py': COMMON | {'gui', 'sim_clock', 'scene'},
     'robot.launch.py': COMMON | {'port', 'protocol', 'baud', 'calibration_file'},
@@ -193,13 +193,24 @@ def test_ros2_control_hardware_choices_are_the_urdf_s_and_the_controllers_follow
     for filename in LAUNCH_FILES:
         choices = _declared(LAUNCH_DIR / filename)[1]['ros2_control_hardware'][2]
         assert choices == sorted(ROS2_CONTROL_HARDWARE)
+        # Each stream: its controllers in the controllers file, its gait_node file.
+        streams = _declared(LAUNCH_DIR / filename)[1]['ros2_control_stream'][2]
+        assert streams == sorted(h.ROS2_CONTROL_STREAMS)
+    controllers = yaml.safe_load((ROOT / 'config' / 'ros2_controllers.yaml').read_text())
+    declared = controllers['/**/controller_manager']['ros__parameters']
+    for stream, names in h.ROS2_CONTROL_STREAMS.items():
+        assert all(n in declared for n in names), (stream, names)
+        gait = yaml.safe_load((ROOT / 'config' / f'ros2_control_{stream}.yaml').read_text())
+        topics = gait['/**/gait_node']['ros__parameters']
+        assert topics[('trajectory' if stream == 'trajectory' else 'forward_command') +
+                      '_topic'].split('/')[0] == names[0]
     shipped = ROOT / 'config' / 'ros2_controllers.yaml'
     # 9 segments: the file as shipped, whose lists are the gait's 16 joints.
     assert h.controllers_for(str(shipped), 9) == str(shipped)
     data = yaml.safe_load(shipped.read_text())
     lists = [s['ros__parameters']['joints'] for s in data.values()
              if 'joints' in s['ros__parameters']]
-    assert len(lists) == 3 and all(j == joint_names(9) for j in lists)
+    assert len(lists) == 4 and all(j == joint_names(9) for j in lists)
     # 5 segments: a copy with 8 joints in every list, the rest unchanged.
     other = yaml.safe_load(open(h.controllers_for(str(shipped), 5)).read())
     for key, section in data.items():

@@ -17,9 +17,11 @@ robot.launch.py ros2_control:=true: driver_node behind a real controller_manager
 
 The SSC-32 emulator on a pty as the servo board, joy and teleop off, gait/command from this
 test. Checked: driver_node activates, the controllers come up, joint_commands come from the
-hardware (TopicBasedSystem, not gait_node), and the gait's joint_1_yaw reaches the wire (the
-emulator's pulse follows the commanded angle through the calibration) while gait/joint_commands
-carries the same targets. At the end every process exits 0 on SIGINT, with no traceback.
+hardware (TopicBasedSystem, not gait_node), the gait's joint_1_yaw reaches the wire (the
+emulator's pulse follows the commanded angle through the calibration), and what the hardware
+sends is the gait's target for its stamp (the default trajectory stream on the system clock:
+gait_trajectory_controller samples the gait's segment at each update). At the end every
+process exits 0 on SIGINT, with no traceback.
 Skips with the reason where ROS or the bench's ros2_control layer is missing.
 """
 
@@ -48,6 +50,10 @@ PORT_DIR = tempfile.mkdtemp(prefix='snake_ptys_')
 US_PER_RAD = 572.958        # the seed calibration (config/calibration/seed_robot.yaml)
 LAG_S = 0.3                 # how far behind joint_commands the wire may be (test_robot_launch)
 RIG = {}
+
+
+def _stamp(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 @pytest.mark.launch_test
@@ -101,10 +107,11 @@ class TestRos2ControlRobotLaunch(unittest.TestCase):
         deadline = time.monotonic() + 90.0
         while time.monotonic() < deadline:
             states = controller_states()
-            if states.get('forward_position_controller') == 'active':
+            if states.get('gait_trajectory_controller') == 'active':
                 break
             time.sleep(1.0)
-        self.assertEqual(states.get('forward_velocity_controller'), 'active', states)
+        self.assertEqual(states.get('gait_trajectory_controller'), 'active', states)
+        self.assertEqual(states.get('forward_position_controller'), 'inactive', states)
         self._drive(3.0)          # omega ramps up; the hardware sends the gait's targets
         pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')
         self.assertEqual([p.node_name for p in pubs], ['topic_based_ros2_control_snake'])
@@ -126,11 +133,50 @@ class TestRos2ControlRobotLaunch(unittest.TestCase):
                         for now, wire in taken)
         self.assertGreater(len(errors), 20)
         self.assertLess(errors[len(errors) // 2], 0.02, errors[-5:])
-        # What the hardware sent is what the gait computed.
+        # What the hardware sent is the gait's target for the time it is stamped with: the
+        # newest tick moved along its velocities (stream_error; 1 mrad is a 0.3 ms delay
+        # at the swing's 3 rad/s). The forward stream sends each tick as it is, about half
+        # an update late (5 ms, 15 mrad): this is what the trajectory stream is for.
+        from snake_gait.ros2_control import stream_error
         with self.ros.lock:
-            gait = {tuple(m.position) for _t, m in self.gait_cmds[-100:]}
-            hw = [tuple(m.position) for _t, m in self.hw[-100:]]
-        self.assertGreater(sum(h in gait for h in hw), 0.8 * len(hw))
+            ticks = [(_stamp(m), dict(zip(m.name, zip(m.position, m.velocity))))
+                     for _t, m in self.gait_cmds[-200:]]
+            sent = [(_stamp(m), dict(zip(m.name, m.position))) for _t, m in self.hw[-300:]]
+        errors = []
+        for t, pos in sent:
+            before = [k for k in ticks if k[0] <= t + 1e-9]
+            if len(before) > 1 and before[-1] is not ticks[-1]:
+                e = stream_error(before[-1][0], before[-1][1], t, pos)
+                if e is not None:
+                    errors.append(e)
+        self.assertGreater(len(errors), 100)
+        delays = sorted(abs(d) for d, _rms in errors)
+        rms = sorted(r for _d, r in errors)
+        self.assertLess(delays[len(delays) // 2], 0.002, delays[-5:])
+        self.assertLess(rms[len(rms) // 2], 0.003, rms[-5:])
+
+    def test_2_the_gait_pauses_while_its_controller_is_switched_out(self):
+        from trajectory_msgs.msg import JointTrajectory
+        cm = f'{NS}/controller_manager'
+        segments = self.ros.listen(JointTrajectory,
+                                   f'{NS}/gait_trajectory_controller/joint_trajectory')
+        self._drive(1.0)
+        self.assertTrue(segments)            # the gait streams while its controller is active
+        ros_env.ros2('control', 'switch_controllers', '-c', cm, '--deactivate',
+                     'gait_trajectory_controller', '--activate', 'joint_trajectory_controller',
+                     timeout=30.0)
+        self._drive(1.0)                     # gait_node polls controller_manager at 5 Hz
+        with self.ros.lock:
+            n0 = len(segments)
+        self._drive(2.0)
+        with self.ros.lock:
+            self.assertEqual(len(segments), n0)   # paused, not streaming into the void
+        ros_env.ros2('control', 'switch_controllers', '-c', cm, '--deactivate',
+                     'joint_trajectory_controller', '--activate', 'gait_trajectory_controller',
+                     timeout=30.0)
+        self._drive(2.0)
+        with self.ros.lock:
+            self.assertGreater(len(segments), n0 + 20)   # and back
 
 
 @launch_testing.post_shutdown_test()
