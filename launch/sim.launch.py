@@ -81,8 +81,7 @@ def generate_launch_description():
             'rviz', default_value='true', choices=['true', 'false'],
             description='true: start RViz with rviz/snake.rviz (odom frame, robot model, TF, '
                         'odometry, head camera)'),
-    ] + ros2_control_arguments(PythonExpression(
-        ["'forward' if '", use_sim_time, "' == 'true' else 'trajectory'"]))
+    ] + ros2_control_arguments()
     robot = GroupAction([
         PushRosNamespace(LaunchConfiguration('namespace')),
         # Applies to every node below; nodes that own a clock override it.

@@ -341,12 +341,8 @@ ROS2_CONTROL_STREAMS = {
 }
 
 
-def ros2_control_arguments(stream_default='trajectory'):
-    """
-    Return the DeclareLaunchArgument actions of the ros2_control mode (both launch files).
-
-    stream_default: ros2_control_stream's default (a value or a substitution).
-    """
+def ros2_control_arguments():
+    """Return the DeclareLaunchArgument actions of the ros2_control mode (both launch files)."""
     from launch.actions import DeclareLaunchArgument
     from launch.substitutions import PathJoinSubstitution
     from launch_ros.substitutions import FindPackageShare
@@ -359,18 +355,15 @@ def ros2_control_arguments(stream_default='trajectory'):
                         'hardware talks to sim_node or driver_node on joint_commands and '
                         'joint_states'),
         DeclareLaunchArgument(
-            'ros2_control_stream', default_value=stream_default,
+            'ros2_control_stream', default_value='trajectory',
             choices=['forward', 'trajectory'],   # ROS2_CONTROL_STREAMS (test_launch_files)
             description='ros2_control: how the gait reaches the hardware. trajectory: '
                         'gait_trajectory_controller (a segment per gait tick, sampled at '
                         "every update: each update sends the gait's target for its own "
                         'time); forward: forward_position_controller and '
                         "forward_velocity_controller (each update sends the newest tick's "
-                        'targets as they are). The other stays loaded, inactive. Default: '
-                        'trajectory on the system clock; on /clock (use_sim_time) forward, '
-                        "since the simulation's clock moves in physics steps (4.2 ms) and the "
-                        "controller_manager's update and its hardware's stamp can read "
-                        'different ones (docs/ros2_control.md)'),
+                        'targets as they are, on average half an update late). The other '
+                        'stays loaded, inactive (docs/ros2_control.md)'),
         DeclareLaunchArgument(
             'ros2_control_hardware', default_value='topic',
             # snake_description.urdf.ROS2_CONTROL_HARDWARE (test_launch_files checks it)

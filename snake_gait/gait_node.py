@@ -208,6 +208,7 @@ class GaitNode(Node):
         names = list(self._loop.names)
         self._ctrl_pubs = {}
         self._ctrl_order = list(range(len(names)))
+        self._last_stream = None      # (tick ns, velocities) of the last streamed segment
         self._fields.declare(GaitNodeSettings, only=('controller_joints',),
                              values={'controller_joints': names})
         self._make_ros2_control_publishers()
@@ -220,6 +221,7 @@ class GaitNode(Node):
         for pub in self._ctrl_pubs.values():
             self.destroy_publisher(pub)
         self._ctrl_pubs = {}
+        self._last_stream = None
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         for key, msg_type in (('forward_command_topic', Float64MultiArray),
                               ('forward_velocity_topic', Float64MultiArray),
@@ -251,11 +253,20 @@ class GaitNode(Node):
         # One tick's segment, streamed: the controller samples it at every update, so what
         # leaves an update is the gait's target for that update (stream_segment), stamped
         # late by the controller's one-update lead.
-        now, ahead = stream_segment(reorder(cmd.position, order), reorder(cmd.velocity, order),
-                                    1.0 / self._settings.rate_hz, self._params.joint_limit_rad)
+        period_s = 1.0 / self._settings.rate_hz
+        vel = reorder(cmd.velocity, order)
+        tick_ns = cmd.header.stamp.sec * 10**9 + cmd.header.stamp.nanosec
+        acc = None
+        last = self._last_stream
+        if last is not None and 0.0 < (tick_ns - last[0]) * 1e-9 <= 3.0 * period_s:
+            # The curvature from the last two ticks, as the robot's chain takes it.
+            gap_s = (tick_ns - last[0]) * 1e-9
+            acc = [(v - u) / gap_s for v, u in zip(vel, last[1])]
+        self._last_stream = (tick_ns, vel)
+        now, ahead = stream_segment(reorder(cmd.position, order), vel, period_s,
+                                    self._params.joint_limit_rad, acc)
         traj = JointTrajectory()
-        stamp_ns = (cmd.header.stamp.sec * 10**9 + cmd.header.stamp.nanosec +
-                    int(round(self._settings.trajectory_stamp_offset_s * 1e9)))
+        stamp_ns = tick_ns + int(round(self._settings.trajectory_stamp_offset_s * 1e9))
         if cmd.header.stamp.sec or cmd.header.stamp.nanosec:   # 0: "now" to the controller
             traj.header.stamp.sec, traj.header.stamp.nanosec = divmod(stamp_ns, 10**9)
         traj.joint_names = [cmd.name[i] for i in order]

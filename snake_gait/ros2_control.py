@@ -54,24 +54,28 @@ def reorder(values, order):
     return [float(values[i]) for i in order]
 
 
-def stream_segment(positions, velocities, period_s, limit_rad):
+def stream_segment(positions, velocities, period_s, limit_rad, accelerations=None):
     """
     Return the two points (positions, velocities) of one tick's streamed trajectory segment.
 
     The first is the tick's targets at the tick; the second STREAM_TICKS periods (s) on, along
-    the tick's velocities (rad/s): a straight line, as sim_node and driver_node extrapolate a
-    command, so a joint_trajectory_controller that samples the segment at its own update
-    sends the gait's target for that update, not a tick-old one. Where the line would leave
-    +-limit_rad the second point stops at the limit with velocity 0.
+    the tick's velocities (rad/s) and accelerations (rad/s^2, from the last two ticks; None:
+    a straight line), as the robot's actuation chain extrapolates a command: a
+    joint_trajectory_controller that samples the segment (a cubic through the two points
+    and their velocities, which holds a parabola exactly) at its own update sends the gait's
+    target for that update, not a tick-old one. Where the curve would leave +-limit_rad the
+    second point stops at the limit with velocity 0.
     """
     horizon_s = STREAM_TICKS * period_s
+    acc = [0.0] * len(positions) if accelerations is None else accelerations
     ahead, ahead_v = [], []
-    for p, v in zip(positions, velocities):
-        q = float(p) + float(v) * horizon_s
+    for p, v, a in zip(positions, velocities, acc):
+        q = float(p) + (float(v) + 0.5 * float(a) * horizon_s) * horizon_s
+        w = float(v) + float(a) * horizon_s
         if abs(q) > limit_rad:
-            q, v = max(-limit_rad, min(limit_rad, q)), 0.0
+            q, w = max(-limit_rad, min(limit_rad, q)), 0.0
         ahead.append(q)
-        ahead_v.append(float(v))
+        ahead_v.append(w)
     return (list(map(float, positions)), list(map(float, velocities))), (ahead, ahead_v)
 
 

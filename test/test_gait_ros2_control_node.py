@@ -75,8 +75,19 @@ def test_off_by_default_then_both_shapes_in_controller_order(ros):
     assert list(first.velocities) == pytest.approx([vel[n] for n in ORDER])
     assert any(abs(v) > 0.05 for v in first.velocities)
     assert (last.time_from_start.sec, last.time_from_start.nanosec) == (0, 40_000_000)
-    assert list(last.positions) == pytest.approx([pos[n] + 0.04 * vel[n] for n in ORDER])
-    assert list(last.velocities) == pytest.approx(list(first.velocities))
+    # ... with the curvature of the last two ticks (the one before this segment's).
+    prev = traj[-2]
+    gap_s = (t.header.stamp.sec - prev.header.stamp.sec +
+             (t.header.stamp.nanosec - prev.header.stamp.nanosec) * 1e-9)
+    acc = [(v - u) / gap_s for v, u in zip(first.velocities, prev.points[0].velocities)]
+    if gap_s > 0.06:     # a tick more than three periods late (a loaded machine): a line
+        acc = [0.0] * len(acc)
+    else:
+        assert any(abs(a) > 0.5 for a in acc)
+    assert list(last.positions) == pytest.approx(
+        [pos[n] + (vel[n] + 0.02 * a) * 0.04 for n, a in zip(ORDER, acc)])
+    assert list(last.velocities) == pytest.approx(
+        [v + 0.04 * a for v, a in zip(first.velocities, acc)])
     assert len(fwd[-1].data) == len(ORDER)
     assert any(list(f.data) == pytest.approx([dict(zip(c.name, c.position))[n] for n in ORDER])
                for f in fwd[-3:] for c in cmds[-5:])
@@ -87,6 +98,10 @@ def test_a_streamed_segment_stops_at_the_joint_limit():
     assert now == ([0.5, 1.5, -1.5], [1.0, 2.0, -2.0])
     assert ahead[0] == pytest.approx([0.54, 1.5708, -1.5708])
     assert ahead[1] == [1.0, 0.0, 0.0]       # held at the limit, not driven past it
+    # A parabola: p + v t + a t^2 / 2 at t = 40 ms, velocity v + a t.
+    _now, ahead = stream_segment([0.5], [1.0], 0.02, 1.5708, accelerations=[-10.0])
+    assert ahead[0] == pytest.approx([0.5 + 0.04 - 0.5 * 10.0 * 0.04**2])
+    assert ahead[1] == pytest.approx([1.0 - 0.4])
 
 
 def test_stream_error_measures_how_late_a_sent_command_is():

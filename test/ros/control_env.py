@@ -44,3 +44,29 @@ def controller_states(controller_manager='/snake/controller_manager'):
         if len(parts) >= 3 and parts[-1] in ('active', 'inactive', 'unconfigured'):
             out[parts[0]] = parts[-1]
     return out
+
+
+def stream_errors(gait, sent):
+    """
+    Return [(delay s, RMS error rad)] of each command the hardware sent against the gait's.
+
+    gait: gait_node's joint_commands (positions and velocities, stamped at their ticks);
+    sent: the hardware's joint_commands (stamped at the update that sent them). Each sent
+    command against the newest tick stamped at or before it (snake_gait.ros2_control.
+    stream_error), the commands after the last tick left out (its successor may be the one).
+    """
+    from snake_gait.ros2_control import stream_error
+
+    def stamp(msg):
+        return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    ticks = sorted((stamp(m), dict(zip(m.name, zip(m.position, m.velocity)))) for m in gait
+                   if len(m.velocity) == len(m.position) == len(m.name))
+    out = []
+    for msg in sent:
+        t = stamp(msg)
+        before = [k for k in ticks if k[0] <= t + 1e-9]
+        if len(before) > 1 and len(before) < len(ticks):
+            e = stream_error(before[-1][0], before[-1][1], t, dict(zip(msg.name, msg.position)))
+            if e is not None:
+                out.append(e)
+    return out

@@ -29,7 +29,7 @@ import tempfile
 import time
 import unittest
 
-from control_env import control_missing, controller_states
+from control_env import control_missing, controller_states, stream_errors
 import pytest
 import ros_env
 
@@ -50,10 +50,6 @@ PORT_DIR = tempfile.mkdtemp(prefix='snake_ptys_')
 US_PER_RAD = 572.958        # the seed calibration (config/calibration/seed_robot.yaml)
 LAG_S = 0.3                 # how far behind joint_commands the wire may be (test_robot_launch)
 RIG = {}
-
-
-def _stamp(msg):
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 @pytest.mark.launch_test
@@ -135,20 +131,12 @@ class TestRos2ControlRobotLaunch(unittest.TestCase):
         self.assertLess(errors[len(errors) // 2], 0.02, errors[-5:])
         # What the hardware sent is the gait's target for the time it is stamped with: the
         # newest tick moved along its velocities (stream_error; 1 mrad is a 0.3 ms delay
-        # at the swing's 3 rad/s). The forward stream sends each tick as it is, about half
+        # at the swing's 3 rad/s; the segment also bends with the last two ticks' curvature,
+        # a fraction of a mrad). The forward stream sends each tick as it is, about half
         # an update late (5 ms, 15 mrad): this is what the trajectory stream is for.
-        from snake_gait.ros2_control import stream_error
         with self.ros.lock:
-            ticks = [(_stamp(m), dict(zip(m.name, zip(m.position, m.velocity))))
-                     for _t, m in self.gait_cmds[-200:]]
-            sent = [(_stamp(m), dict(zip(m.name, m.position))) for _t, m in self.hw[-300:]]
-        errors = []
-        for t, pos in sent:
-            before = [k for k in ticks if k[0] <= t + 1e-9]
-            if len(before) > 1 and before[-1] is not ticks[-1]:
-                e = stream_error(before[-1][0], before[-1][1], t, pos)
-                if e is not None:
-                    errors.append(e)
+            errors = stream_errors([m for _t, m in self.gait_cmds[-200:]],
+                                   [m for _t, m in self.hw[-300:]])
         self.assertGreater(len(errors), 100)
         delays = sorted(abs(d) for d, _rms in errors)
         rms = sorted(r for _d, r in errors)
