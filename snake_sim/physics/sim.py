@@ -24,7 +24,8 @@ State accessors read a cache refreshed after every step, so reading them costs n
 Every PyBullet call goes through the injected client (a pybullet_utils BulletClient),
 never the global connection. Traps avoided on purpose: no useMaximalCoordinates (it drops
 the links in DIRECT mode); link indices come from getJointInfo, never guessed (a bad index
-can crash getLinkStates); the default joint motors and link damping are overridden.
+can crash getLinkStates); the default joint motors and link damping are overridden; the
+URDF's joint limits are end stops that act in the step that reaches them (END_STOP_*).
 """
 
 import contextlib
@@ -46,6 +47,25 @@ from snake_sim.physics.bullet import bullet_client, pybullet
 from snake_sim.physics.params import GRAVITY_M_S2, SimParams
 from snake_sim.physics.servo_model import OUTPUT_GAIN, profile as servo_profile
 from snake_sim.physics.servo_model import ServoBank, ServoProfile
+
+# End stops. The URDF's joint limit is the joint's mechanical end stop, and Bullet keeps it
+# with a constraint (btMultiBodyJointLimitConstraint) whose rows join a step's solve only
+# for a joint that is at or past its limit when the step starts. So a step that carries a
+# joint through its stop is solved without the stop, and a servo holding a joint at its
+# limit holds it a hair inside, where the stop is not in the solve either: the body's swing
+# and its impacts on the ground in such a step took joints up to 0.12 rad past the limit
+# (issue 20); and 10 solver iterations were too few to hold a joint already on its stop
+# against an impact. A real stop acts the moment it is touched. So a step that moves a
+# joint more than END_STOP_TOLERANCE_RAD through its stop is taken again from the state it
+# started from (the same servo commands and wheel forces), with that joint's stop where
+# the joint started (it stops there, out of its speed, as a hard stop stops it, up to one
+# step's travel early) and at least END_STOP_SOLVER_ITERATIONS solver iterations (an
+# impact is a stiff problem: at 100, joints on their stops still gave way by up to 7 mrad);
+# again, with more joints' stops, until no joint goes through. No joint is put anywhere the
+# dynamics did not take it, and a step that stays within the stops, a gait's, is computed
+# as it always was (docs/simulation.md, End stops).
+END_STOP_TOLERANCE_RAD = 1e-4
+END_STOP_SOLVER_ITERATIONS = 300
 
 
 def camera_intrinsics(width_px: int, height_px: int,
@@ -142,6 +162,8 @@ class SnakeSim:
         if missing:
             raise RuntimeError(f'the generated URDF lacks joints {missing}')
         self._joint_idx = [by_joint[n] for n in self.joint_names]
+        # Each joint's end stops as Bullet loaded them from the URDF (its limit to 6 digits).
+        self._stops = [c.getJointInfo(self.body, j)[8:10] for j in self._joint_idx]
         # Link index of each segment: -1 is the base (the head).
         self._seg_links = [-1] + [by_link[segment_link(k)] for k in range(2, p.n_segments + 1)]
 
@@ -320,14 +342,62 @@ class SnakeSim:
     def step(self, n: int = 1) -> None:
         """Advance the simulation by n fixed steps of params.dt_s."""
         wheels = self.params.ground == 'wheels'
+        stop_check = self.params.joint_limit_rad + END_STOP_TOLERANCE_RAD
         for _ in range(int(n)):
             if self._servos is not None:
                 self._drive_servos()
             if wheels:
                 self._apply_wheel_forces()
             self._step_fn()
+            js = self._joint_states_fn(self.body, self._joint_idx)
+            if max(abs(s[0]) for s in js) > stop_check:
+                js = self._step_against_end_stops(js, wheels)
             self.step_count += 1
-            self._refresh()
+            self._refresh(js)
+
+    def _step_against_end_stops(self, js: typing.Any, wheels: bool) -> typing.Any:
+        # The step just taken moved joints through their end stops (module comment at
+        # END_STOP_TOLERANCE_RAD): take it again from the state it started from (the cache,
+        # not refreshed yet), with those joints' stops in the solve, until it moves none
+        # through. Each pass adds at least one joint, so there are at most n_joints of them.
+        lim = self.params.joint_limit_rad
+        c, body = self.client, self.body
+        q0 = [s[0] for s in self._js]
+        stopped: set[int] = set()
+        for _ in range(len(self._joint_idx)):
+            through = [i for i, s in enumerate(js) if i not in stopped
+                       and abs(s[0]) > lim + END_STOP_TOLERANCE_RAD and abs(s[0]) > abs(q0[i])]
+            if not through:
+                break
+            if not stopped:
+                c.setPhysicsEngineParameter(numSolverIterations=max(
+                    self.params.solver_iterations, END_STOP_SOLVER_ITERATIONS))
+            for i in through:
+                # The stop where the joint starts the step (never beyond its own): Bullet's
+                # row then holds the joint from going further out in this step, and only out.
+                lower, upper = self._stops[i]
+                at = min(max(q0[i], lower), upper)
+                lower, upper = (lower, at) if js[i][0] > 0.0 else (at, upper)
+                c.changeDynamics(body, self._joint_idx[i], jointLowerLimit=lower,
+                                 jointUpperLimit=upper)
+            stopped.update(through)
+            # Every other body in the world is static (snake_sim.physics.scene): putting the
+            # snake back where the step started puts the whole world back.
+            c.resetBasePositionAndOrientation(body, self._pos[0], self._quat[0])
+            c.resetBaseVelocity(body, self._vel[0], self._hw)
+            c.resetJointStatesMultiDof(body, self._joint_idx, [[s[0]] for s in self._js],
+                                       [[s[1]] for s in self._js])
+            if wheels:
+                self._apply_wheel_forces()     # the same forces: from the same state
+            self._step_fn()
+            js = self._joint_states_fn(body, self._joint_idx)
+        if stopped:
+            for i in stopped:
+                lower, upper = self._stops[i]
+                c.changeDynamics(body, self._joint_idx[i], jointLowerLimit=lower,
+                                 jointUpperLimit=upper)
+            c.setPhysicsEngineParameter(numSolverIterations=self.params.solver_iterations)
+        return js
 
     def _apply_wheel_forces(self) -> None:
         # The hot path: plain floats (numpy costs more than it saves on nine wheels).
@@ -342,7 +412,8 @@ class SnakeSim:
             if f is not None:
                 fn(body, link, f, pos[k], flag)
 
-    def _refresh(self) -> None:
+    def _refresh(self, js: typing.Any = None) -> None:
+        # js: the joint states if the caller has just read them.
         body = self.body
         hp, hq = self._base_pose_fn(body)
         hv, hw = self._base_vel_fn(body)
@@ -352,7 +423,7 @@ class SnakeSim:
         self._quat = [hq] + [s[1] for s in links]
         self._vel = [hv] + [s[6] for s in links]
         self._hw = hw
-        self._js = self._joint_states_fn(body, self._joint_idx)
+        self._js = self._joint_states_fn(body, self._joint_idx) if js is None else js
         self._cache: dict[str, typing.Any] = {}
         self.time_s = self.step_count * self.params.dt_s
         prev = self._head_vel_prev

@@ -231,13 +231,14 @@ def test_fuzz_sim_node_joint_commands(ros):
                                                zip(msg.position, prev.position)) / dt)
     print(f'FAULTS sim_node measured: joints up to {worst_over:.3f} rad past the limit, '
           f'{worst_speed:.2f} rad/s (servo {speed:g} rad/s)')
-    # Measured, not commanded (the targets are checked exactly above): the model's servo
-    # caps its motor's speed, not the joint's, and the URDF limit is soft, so a full-speed
-    # swing onto the limit overshoots it (0.08 rad with plain +-limit commands, with or
-    # without command velocities) and targets that jump every 20 ms let neighbouring joints
-    # drive each other to 2-3x the servo speed (test_faults_inputs.py, the xfail). A sanity
-    # bound here; the model's speed is an open finding, not the command path's doing.
-    assert worst_over <= 0.3 and worst_speed <= 4.0 * speed, (worst_over, worst_speed)
+    # Measured, not commanded (the targets are checked exactly above). The joints' end
+    # stops hold within the tolerance of test_faults_round2.py's held-at-the-limit test
+    # (0.015 rad past the limit here before the sim had them, 0.08 with plain +-limit
+    # commands). The model's servo caps its motor's speed, not the joint's, and targets
+    # that jump every 20 ms let neighbouring joints drive each other to 2-3x the servo speed
+    # (test_faults_inputs.py, the xfail): a sanity bound on the speed; it is an open
+    # finding, not the command path's doing.
+    assert worst_over <= 0.005 and worst_speed <= 4.0 * speed, (worst_over, worst_speed)
 
 
 # ------------------------------------------------------------------------- driver_node

@@ -288,21 +288,27 @@ def test_sim_node_writes_its_report_after_a_nan_phase(ros, tmp_path):
 
 # ------------------------------------------------------------- joint limits in the sim
 
-@pytest.mark.xfail(strict=True, reason='issue 20, not fixed yet: PyBullet does not keep a URDF '
-                   'joint limit while a joint motor drives the joint; held at +-limit, loaded '
-                   'joints go 0.12 rad past it (1.696 rad against 1.5708). Clamping the targets '
-                   '(done), a stiff end-stop motor and resetting the joint state were tried: '
-                   'none bounds it without destabilising the body')
-def test_simulated_joints_stay_within_their_limit_held_at_the_limit():
+# Issue 20: every joint at +limit, then at -limit, folds the body onto itself, the joints
+# loaded by its weight and its impacts on the ground. Before the sim's end stops
+# (snake_sim.physics.sim, END_STOP_TOLERANCE_RAD) joints went 0.12 rad past the limit (ideal
+# servo) and 0.27 rad (LX-16A, whose body was thrown 1.5 m up). Held there, they must also
+# reach the limit, not stop short of it (the LX-16A rests within its play and deadband).
+@pytest.mark.parametrize('servo, reach_rad', [('ideal', 0.005), ('lx16a', 0.015)])
+def test_simulated_joints_stay_within_their_limit_held_at_the_limit(servo, reach_rad):
     pytest.importorskip('pybullet')
     from snake_sim.physics.params import SimParams
     from snake_sim.physics.sim import SnakeSim
-    p = SimParams()
-    worst = 0.0
+    p = SimParams(servo_profile=servo)
+    worst = highest = 0.0
     with SnakeSim(p) as sim:
         for sign in (1.0, -1.0):
             sim.set_joint_targets([sign * p.joint_limit_rad] * len(sim.joint_names))
             for _ in range(300):
                 sim.step()
                 worst = max(worst, float(np.max(np.abs(sim.joint_positions))))
+                highest = max(highest, float(np.max(sim.segment_positions[:, 2])))
+            held = sign * sim.joint_positions
+            assert np.min(held) >= p.joint_limit_rad - reach_rad, (sign, held)
     assert worst <= p.joint_limit_rad + 0.005, worst
+    # The folded body stands up to 0.4 m; higher, it was thrown.
+    assert highest <= 0.5, highest
