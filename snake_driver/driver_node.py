@@ -46,13 +46,13 @@ from snake_common.diagnostics import diagnostic_array
 from snake_common.joints import joint_names
 from snake_common.node_support import FieldParameters, guard_lifecycle_transitions
 from snake_common.node_support import ParameterFlow, run_node
-from snake_driver.actuation import servo_chain
-from snake_driver.calibration import check_fits_protocol, default_calibration_path
-from snake_driver.calibration import load_calibration
+from snake_driver.actuation import ActuationChain, servo_chain
+from snake_driver.calibration import Calibration, check_fits_protocol
+from snake_driver.calibration import default_calibration_path, load_calibration
 from snake_driver.commands import RateMeter
-from snake_driver.link import LinkConfig
+from snake_driver.link import LinkConfig, ServoLink
 from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
-from snake_driver.protocols import maestro_error_text, make_protocol
+from snake_driver.protocols import maestro_error_text, make_protocol, Protocol
 from snake_gait.commands import CommandWatchdog, JointCommandRejected, parse_joint_targets
 
 
@@ -63,22 +63,41 @@ class ConfigError(ValueError):
 class DriverNode(LifecycleNode):
     """Drives the snake's servos through a serial servo controller (a lifecycle node)."""
 
+    # What configure (_setup) sets up for the callbacks, which exist from then to cleanup.
+    _protocol: Protocol
+    _cal: Calibration
+    _chain: ActuationChain
+    _names: list[str]
+    _index: dict[str, int]
+    _angles: list[float]
+    _watchdog: CommandWatchdog
+    _rate: RateMeter
+    _rate_warned: bool
+    _clamp_warned: set[str]
+    _mode: str
+    _inactive_since: float
+    _following: bool
+    _stamp_warned: bool
+
     def __init__(self, **kwargs):
         """Declare parameters; with autostart configure and activate (ConfigError if bad)."""
         super().__init__('driver_node', **kwargs)
         guard_lifecycle_transitions(self)    # an invalid transition is refused, not fatal
-        self._link = None
+        self._link: ServoLink | None = None
         self._active = False
         self._config_error = ''
-        self._entities = []
-        # Declared from the dataclass's field metadata (snake_common.fields).
+        self._entities: list = []
+        # Declared from the dataclass's field metadata (snake_common.fields); what the node
+        # reads is the settings object built from them (ValueError names a bad field), which
+        # follows every accepted set (ParameterFlow).
         self._fields = FieldParameters(self)
         try:
             self._fields.declare(DriverSettings)
+            self._settings = self._settings_from()
         except (ValueError, ParameterException) as e:
             raise ConfigError(str(e)) from None
-        ParameterFlow(self, self._fields, self._check_settings, self._apply_settings)
-        if self._p('autostart'):
+        ParameterFlow(self, self._fields, self._settings_from, self._apply_settings)
+        if self._settings.autostart:
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 raise ConfigError(self._config_error)
             self.trigger_activate()
@@ -86,7 +105,7 @@ class DriverNode(LifecycleNode):
             # The files are checked now, so a bad calibration is one fatal line at start, not
             # a failed configure later; the port stays closed.
             try:
-                self._calibration(DriverSettings(**self._fields.values(DriverSettings)))
+                self._calibration(self._settings)
             except (ValueError, ParameterException) as e:
                 raise ConfigError(str(e)) from None
             name = self.get_fully_qualified_name()
@@ -95,8 +114,13 @@ class DriverNode(LifecycleNode):
                 f'lifecycle set {name} configure`, then `activate`; or start it with '
                 '-p autostart:=true')
 
-    def _p(self, name):
-        return self.get_parameter(name).value
+    @property
+    def _up(self) -> ServoLink:
+        # The link from configure to cleanup. Every callback and transition that uses it
+        # exists only in between: _teardown destroys them before it lets the link go.
+        if self._link is None:
+            raise RuntimeError('driver_node is not configured: no link')
+        return self._link
 
     # ---------------------------------------------------------------- lifecycle
 
@@ -107,7 +131,7 @@ class DriverNode(LifecycleNode):
         except (ValueError, ParameterException) as e:
             self._config_error = str(e)
             self._teardown()
-            if not self._p('autostart'):   # with autostart main() reports it (fatal)
+            if not self._settings.autostart:   # with autostart main() reports it (fatal)
                 self.get_logger().error(f'configure failed, still unconfigured: {e}')
             return TransitionCallbackReturn.FAILURE
         return TransitionCallbackReturn.SUCCESS
@@ -116,7 +140,7 @@ class DriverNode(LifecycleNode):
         """Forward joint_commands to the servos from now on."""
         self._active = True
         self._mode = 'waiting'
-        self._watchdog = CommandWatchdog(self._p('command_timeout_s'))
+        self._watchdog = CommandWatchdog(self._settings.command_timeout_s)
         self.get_logger().info('active: forwarding joint_commands')
         return super().on_activate(state)
 
@@ -145,51 +169,51 @@ class DriverNode(LifecycleNode):
         self._teardown()
         return TransitionCallbackReturn.SUCCESS
 
-    def _calibration(self, settings):
+    def _calibration(self, settings: DriverSettings) -> tuple[Protocol, Calibration, str]:
         # The protocol and the calibration it drives (ValueError naming the file or key).
         protocol_name = settings.protocol
-        protocol = make_protocol(protocol_name, self._p('maestro.device_number'),
-                                 self._p('maestro.set_multiple'))
-        path = self._p('calibration_file') or \
+        protocol = make_protocol(protocol_name, settings.maestro_device_number,
+                                 settings.maestro_set_multiple)
+        path = settings.calibration_file or \
             default_calibration_path(DEFAULT_CALIBRATIONS[protocol_name])
         cal = load_calibration(path, joint_names(settings.n_segments))
         check_fits_protocol(cal, protocol.channel_range, protocol.pulse_range_us, protocol_name)
         return protocol, cal, path
 
     def _setup(self):
-        settings = DriverSettings(**self._fields.values(DriverSettings))   # names a bad one
+        settings = self._settings
         names = joint_names(settings.n_segments)
         protocol_name = settings.protocol
         self._protocol, self._cal, path = self._calibration(settings)
         config = LinkConfig(
-            port=self._p('port'), baud=self._p('baud'), frame_rate_hz=self._p('frame_rate_hz'),
-            readback=self._p('readback'), query_rate_hz=self._p('query_rate_hz'),
-            reply_timeout_s=self._p('reply_timeout_s'),
-            min_backoff_s=self._p('reconnect.min_backoff_s'),
-            max_backoff_s=self._p('reconnect.max_backoff_s'))
+            port=settings.port, baud=settings.baud, frame_rate_hz=settings.frame_rate_hz,
+            readback=settings.readback, query_rate_hz=settings.query_rate_hz,
+            reply_timeout_s=settings.reply_timeout_s,
+            min_backoff_s=settings.reconnect_min_backoff_s,
+            max_backoff_s=settings.reconnect_max_backoff_s)
         self._names = names
         self._index = self._cal.index()
         self._angles = [0.0] * len(names)
-        self._watchdog = CommandWatchdog(self._p('command_timeout_s'))
+        self._watchdog = CommandWatchdog(settings.command_timeout_s)
         self._rate = RateMeter()
         self._rate_warned = False
         self._clamp_warned = set()
         self._mode = 'waiting'
         # The link and the stamped commands it follows (on its clock): one chain for the
         # robot and the simulation (snake_driver.actuation.servo_chain).
-        self._link, self._chain = servo_chain(self._protocol, self._cal, config,
-                                              settings.command_extrapolation_s)
+        s, self._chain = servo_chain(self._protocol, self._cal, config,
+                                     settings.command_extrapolation_s)
+        self._link = s
         self._following = False
         self._stamp_warned = False
-        s = self._link
         self.get_logger().info(
             f'{protocol_name} on {config.port} at {config.baud} baud, calibration {path}: '
             f'{s.bytes_per_frame} bytes a frame for {len(names)} servos, the line carries at '
             f'most {s.frame_rate_limit_hz:.1f} frames/s; sending at '
             f'{1.0 / s.frame_period_s:.1f} Hz with a {s.move_time_ms} ms move time')
-        if s.frame_period_s > 1.0 / self._p('frame_rate_hz') * 1.0001:
+        if s.frame_period_s > 1.0 / settings.frame_rate_hz * 1.0001:
             self.get_logger().warning(
-                f'frame_rate_hz = {self._p("frame_rate_hz"):g} is more than the line carries '
+                f'frame_rate_hz = {settings.frame_rate_hz:g} is more than the line carries '
                 f'at {config.baud} baud: sending at {1.0 / s.frame_period_s:.1f} Hz')
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         guard = self._guard = CallbackGuard(self.get_logger())   # no callback kills the node
@@ -199,10 +223,10 @@ class DriverNode(LifecycleNode):
         self._pub_states = self.create_publisher(JointState, 'joint_states', 10)
         # Absolute, as diagnostic_aggregator expects (diagnostic_updater's topic).
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._link.start()
-        self._timer = self.create_timer(1.0 / self._p('joint_states_rate_hz'),
+        s.start()
+        self._timer = self.create_timer(1.0 / settings.joint_states_rate_hz,
                                         guard.wrap(self._tick, 'tick'))
-        self._diag_timer = self.create_timer(1.0 / self._p('diagnostics_rate_hz'),
+        self._diag_timer = self.create_timer(1.0 / settings.diagnostics_rate_hz,
                                              guard.wrap(self._diagnostics, 'diagnostics'))
         self._entities = [(self.destroy_subscription, self._sub),
                           (self.destroy_publisher, self._pub_states),
@@ -214,10 +238,13 @@ class DriverNode(LifecycleNode):
 
     # ---------------------------------------------------------------- parameters
 
-    def _check_settings(self, values):
+    def _settings_from(self, values=None) -> DriverSettings:
+        # values: a candidate set ({parameter name: value}, ParameterFlow), else the
+        # parameters as they are. The whole object is checked: ValueError names the field.
         return DriverSettings(**self._fields.values(DriverSettings, values))
 
-    def _apply_settings(self, settings, names):
+    def _apply_settings(self, settings: DriverSettings, names: set[str]) -> None:
+        self._settings = settings
         if getattr(self, '_watchdog', None) is not None:
             self._watchdog.timeout_s = settings.command_timeout_s
 
@@ -255,7 +282,7 @@ class DriverNode(LifecycleNode):
         self._chain.command(self._link_time_of(msg.header.stamp, now), cmd.positions,
                             cmd.velocities, index=cmd.keys)
         if not self._following:
-            self._link.follow(self._chain.pulses_at)
+            self._up.follow(self._chain.pulses_at)
             self._following = True
         self._mode = 'active'
         self._check_rate()
@@ -275,23 +302,23 @@ class DriverNode(LifecycleNode):
         return stamp_s - now_s + mono
 
     def _check_rate(self):
-        link_hz = 1.0 / self._link.frame_period_s
+        s = self._up
+        link_hz = 1.0 / s.frame_period_s
         if not self._rate_warned and self._rate.count >= 20 and \
                 self._rate.rate_hz > 1.05 * link_hz:
             self._rate_warned = True
-            s = self._link
             self.get_logger().warning(
                 f'joint_commands arrive at {self._rate.rate_hz:.0f} Hz but the driver sends '
-                f'{link_hz:.1f} frames/s (frame_rate_hz = {self._p("frame_rate_hz"):g}; the '
+                f'{link_hz:.1f} frames/s (frame_rate_hz = {self._settings.frame_rate_hz:g}; the '
                 f'line carries at most {s.frame_rate_limit_hz:.1f} frames/s of '
                 f'{s.bytes_per_frame} bytes at {s.config.baud} baud): sending the newest '
                 'command each frame (said once)')
 
     def _tick(self):
-        self._log_link_events(self._link)
+        self._log_link_events(self._up)
         now = self._now_s()
         if self._active and self._watchdog.expired(now):
-            if self._p('on_timeout') == 'neutral':
+            if self._settings.on_timeout == 'neutral':
                 self._mode = 'timeout_neutral'
                 self._ease_to_neutral()
                 self._angles = [0.0] * len(self._angles)
@@ -317,18 +344,19 @@ class DriverNode(LifecycleNode):
     def _ease_to_neutral(self):
         """Leave the commands: ease every servo to neutral at ease_speed_rad_s."""
         self._following = False
-        self._link.submit(self._cal.neutral_pulses(), self._ease_speeds())
+        self._up.submit(self._cal.neutral_pulses(), self._ease_speeds())
 
     def _ease_speeds(self):
-        v = self._p('ease_speed_rad_s')
+        v = self._settings.ease_speed_rad_s
         return [v * j.us_per_rad for j in self._cal.joints]
 
     def _publish_states(self):
-        s = self._link.status()
+        link = self._up
+        s = link.status()
         if not s.link_up:
             return  # nothing is acknowledged while the link is down
-        use_readback = self._link.config.readback and self._protocol.has_readback and \
-            s.readback_age_s < max(0.5, 3.0 / max(self._link.config.query_rate_hz, 1e-3))
+        use_readback = link.config.readback and self._protocol.has_readback and \
+            s.readback_age_s < max(0.5, 3.0 / max(link.config.query_rate_hz, 1e-3))
         msg = JointState()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.name = list(self._names)
@@ -341,7 +369,8 @@ class DriverNode(LifecycleNode):
         self._pub_states.publish(msg)
 
     def _diagnostics(self):
-        s = self._link.status()
+        link = self._up
+        s = link.status()
         if not s.link_up:
             level = 'error'
             message = f'link down: {s.last_error}' if s.last_error else 'link down'
@@ -357,13 +386,13 @@ class DriverNode(LifecycleNode):
             ('link', 'up' if s.link_up else 'down'),
             ('state', s.state),
             ('protocol', self._protocol.name),
-            ('port', self._link.config.port),
-            ('baud', self._link.config.baud),
+            ('port', link.config.port),
+            ('baud', link.config.baud),
             ('frame_rate_hz', f'{s.frame_rate_hz:.1f}'),
             ('frame_rate_target_hz', f'{1.0 / s.frame_period_s:.1f}'),
             ('frame_rate_limit_hz', f'{s.frame_rate_limit_hz:.1f}'),
             ('bytes_per_frame', s.bytes_per_frame),
-            ('move_time_ms', self._link.move_time_ms),
+            ('move_time_ms', link.move_time_ms),
             ('tx_bytes_per_s', f'{s.tx_bytes_per_s:.0f}'),
             ('frames_sent', s.frames_sent),
             ('bytes_sent', s.bytes_sent),
@@ -378,7 +407,7 @@ class DriverNode(LifecycleNode):
             ('command_state', self._mode),
             ('command_age_s', 'none' if age is None else f'{age:.2f}'),
             ('command_rate_hz', f'{self._rate.rate_hz:.1f}'),
-            ('readback', 'on' if self._link.config.readback and self._protocol.has_readback
+            ('readback', 'on' if link.config.readback and self._protocol.has_readback
              else 'off'),
             ('readback_age_s', f'{s.readback_age_s:.2f}'),
         ]
@@ -390,7 +419,7 @@ class DriverNode(LifecycleNode):
             values.append(('battery_mv', s.battery_mv))
         self._pub_diag.publish(diagnostic_array(
             self.get_clock().now().to_msg(), self.get_name(), 'servo link',
-            f'{self._protocol.name}@{self._link.config.port}', level, message, values))
+            f'{self._protocol.name}@{link.config.port}', level, message, values))
 
     # ---------------------------------------------------------------- shutdown
 
@@ -403,11 +432,12 @@ class DriverNode(LifecycleNode):
         link = getattr(self, '_link', None)
         if link is not None:
             self._link = None
-            release = self._p('on_shutdown') == 'release'
+            release = self._settings.on_shutdown == 'release'
+            timeout_s = self._settings.shutdown_timeout_s
             link.submit(self._cal.neutral_pulses(), self._ease_speeds())
-            if not link.shutdown(release=release, timeout_s=self._p('shutdown_timeout_s')):
+            if not link.shutdown(release=release, timeout_s=timeout_s):
                 self.get_logger().warning('shutdown: the servos did not reach neutral in '
-                                          f'{self._p("shutdown_timeout_s"):g} s')
+                                          f'{timeout_s:g} s')
             if release and not self._protocol.has_release:
                 self.get_logger().warning(f'on_shutdown = release: {self._protocol.name} '
                                           'cannot stop the pulses; left at neutral')

@@ -131,7 +131,7 @@ class LinkStatus:
     speed_limited_frames: int
     sent_pulses: tuple[float | None, ...]
     readback_pulses: tuple[float | None, ...]
-    readback_age_s: float | None
+    readback_age_s: float           # inf before the first read-back
     controller_errors: int | None
     battery_mv: int | None
     firmware: str
