@@ -31,6 +31,7 @@ it runs as fast as it can. Message stamps are simulation time when publish_clock
 """
 
 import math
+import typing
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
@@ -55,6 +56,9 @@ from snake_sim.physics.params import SimNodeSettings, SimParams
 from snake_sim.physics.sensors import advance, ImuModel
 from snake_sim.physics.sim import SnakeSim
 
+if typing.TYPE_CHECKING:   # imported where it is used: only behind a serial line
+    from snake_sim.hil.serial_bridge import SerialBridge
+
 try:  # tf2_msgs is a ROS package, not on PyPI: TF is skipped (with a warning) without it
     from tf2_msgs.msg import TFMessage
 except ImportError:  # pragma: no cover - depends on the install
@@ -76,34 +80,39 @@ LOCKSTEP_SETTLE_S = 0.5     # lockstep: the gait's topics matched this long befo
 class SimNode(Node):
     """The simulated snake: joint_commands in, what the robot's sensors would say out."""
 
+    # Set by _open_serial_line (serial_port): the board's joints in the simulation's order.
+    _serial_index: list[int]
+
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
-        # Declared from the dataclasses' field metadata (snake_common.fields).
+        # Declared from the dataclasses' field metadata (snake_common.fields); what the node
+        # reads is the two objects built from them (ValueError names a bad field), and
+        # _settings follows every accepted set (ParameterFlow).
         self._fields = FieldParameters(self)
         self._fields.declare(SimParams, skip=('objects',))   # the scene parameter sets it
         self._fields.declare(SimNodeSettings)
+        own = self._fields.values(SimNodeSettings)
         values = self._fields.values(SimParams)
-        values['objects'] = self.get_parameter('scene').value
+        values['objects'] = own['scene']
         try:
             self.sim_params = SimParams(**values)
         except ValueError as e:   # name the parameter, not the dataclass field
             raise ValueError(str(e).replace('objects = ', 'scene = ')) from None
-        SimNodeSettings(**self._fields.values(SimNodeSettings))   # ValueError names it
-        self._read_live_params()
-        self._lockstep = self.get_parameter('lockstep').value
-        if self._lockstep and not self._publish_clock:
+        self._settings = SimNodeSettings(**own)
+        if self._settings.lockstep and not self._settings.publish_clock:
             raise ValueError('lockstep = true needs publish_clock = true (the simulation '
                              'owns time)')
+        self._bridge: SerialBridge | None = None   # the serial line behind which it stands
         ParameterFlow(self, self._fields, self._check_settings, self._apply_parameters)
 
-        self.sim = SnakeSim(self.sim_params, gui=self.get_parameter('gui').value)
+        settings = self._settings
+        self.sim = SnakeSim(self.sim_params, gui=settings.gui)
         self._names = list(self.sim.joint_names)
-        self._bridge = None            # the serial line, when sim_node stands behind one
         self._known = set(self._names)
-        g = self.get_parameter
-        self._follower = make_actuation(g('actuation').value, self._names, self._extrapolation,
-                                        phase_s=g('actuation_phase_s').value,
-                                        baud=g('actuation_baud').value,
+        self._follower = make_actuation(settings.actuation, self._names,
+                                        settings.command_extrapolation_s,
+                                        phase_s=settings.actuation_phase_s,
+                                        baud=settings.actuation_baud,
                                         step_s=self.sim_params.dt_s)
         self._imu = ImuModel(self.sim_params)
         self._index = {n: i for i, n in enumerate(self._names)}
@@ -121,16 +130,13 @@ class SimNode(Node):
         self._sim_at_wall0 = 0.0
         self._node_at_wall0 = self._now_s()
         self._last_diag = (self._wall0, 0.0)
-        self._lock = _Lockstep(self.get_parameter('lockstep_period_s').value,
-                               self._wall0.nanoseconds * 1e-9)
-        self._report_path = self.get_parameter('report_path').value
-        self._warmup_s = self.get_parameter('report_warmup_s').value
-        self._recorder = None
-        self._run_duration_s = self.get_parameter('run_duration_s').value
+        self._lock = _Lockstep(settings.lockstep_period_s, self._wall0.nanoseconds * 1e-9)
+        self._recorder: SeriesRecorder | None = None
         self._finished = False
-        self._report = None
-        self._gait_reports = []        # (sim time it took effect, phase, omega, alpha, ...)
-        if self._report_path:
+        self._report: dict | None = None
+        # (sim time it took effect, phase, omega, alpha, gamma, correction)
+        self._gait_reports: list[tuple[float, ...]] = []
+        if settings.report_path:
             self._recorder = SeriesRecorder(len(self._names), self.sim_params.n_segments)
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -154,51 +160,51 @@ class SimNode(Node):
             self.get_logger().warning('tf2_msgs is not installed: TF odom -> base_link -> '
                                       'virtual_chassis is not published (odom is)')
         guard = self._guard = CallbackGuard(self.get_logger())   # no callback kills the node
-        if self.get_parameter('serial_port').value:
+        if settings.serial_port:
             self._bridge = self._open_serial_line()
         else:
             self.create_subscription(JointState, 'joint_commands',
                                      guard.wrap(self._on_command, 'joint_commands'), reliable)
-        if self._report_path:
+        if settings.report_path:
             self.create_subscription(JointState, 'gait/state',
                                      guard.wrap(self._on_gait_state, 'gait/state'), reliable)
         self._timer = self.create_timer(TICK_S, guard.wrap(self._tick, 'tick'), clock=self._wall)
-        self._clock_timer = None
-        if self._lockstep:
-            self._clock_timer = self.create_timer(
-                self.get_parameter('lockstep_clock_gap_s').value,
-                guard.wrap(self._on_clock_timer, 'clock'), clock=self._wall)
+        # lockstep: the /clock of a period goes out lockstep_clock_gap_s after its messages.
+        self._clock_timer = self.create_timer(
+            settings.lockstep_clock_gap_s, guard.wrap(self._on_clock_timer, 'clock'),
+            clock=self._wall) if settings.lockstep else None
+        if self._clock_timer is not None:
             self._clock_timer.cancel()
         self._diag_guarded = guard.wrap(self._publish_diagnostics, 'diagnostics')
-        self._diag_timer = self.create_timer(1.0 / self._diag_rate, self._diag_guarded,
-                                             clock=self._wall)
+        self._diag_timer = self.create_timer(1.0 / settings.diagnostics_rate_hz,
+                                             self._diag_guarded, clock=self._wall)
         self.get_logger().info(
             f'sim_node: {self.sim_params.n_segments} segments, {self.sim_params.ground} '
             f'ground, scene {",".join(self.sim_params.objects) or "flat"}, '
             f'{self.sim_params.physics_rate_hz:g} Hz physics, '
-            f'{"real time" if self._real_time else "as fast as possible"}'
-            f'{", publishing /clock" if self._publish_clock else ""}'
-            f'{", in lockstep with joint_commands" if self._lockstep else ""}'
+            f'{"real time" if settings.real_time else "as fast as possible"}'
+            f'{", publishing /clock" if settings.publish_clock else ""}'
+            f'{", in lockstep with joint_commands" if settings.lockstep else ""}'
             f'{self._serial_text()}')
 
-    def _open_serial_line(self):
+    def _open_serial_line(self) -> 'SerialBridge':
         # The real driver_node talks to the simulated board through a pty
         # (snake_sim.hil.serial_bridge); the board runs on sim time, the physics' own.
         from snake_driver.boards import SimulatedBoard
         from snake_driver.calibration import default_calibration_path, load_calibration
         from snake_driver.node_settings import DEFAULT_CALIBRATIONS
         from snake_sim.hil.serial_bridge import SerialBridge
-        g = self.get_parameter
-        if self._lockstep or not self._real_time:
+        settings = self._settings
+        if settings.lockstep or not settings.real_time:
             raise ValueError('serial_port needs real_time = true and lockstep = false (the '
                              'driver runs on the wall clock)')
-        protocol = g('serial_protocol').value
-        path = g('serial_calibration_file').value or \
+        protocol = settings.serial_protocol
+        path = settings.serial_calibration_file or \
             default_calibration_path(DEFAULT_CALIBRATIONS[protocol])
         cal = load_calibration(path, self._names)
-        board = SimulatedBoard(protocol, cal, baud=g('serial_baud').value or None)
+        board = SimulatedBoard(protocol, cal, baud=settings.serial_baud or None)
         self._serial_index = [self._index[n] for n in cal.names]
-        return SerialBridge(board, g('serial_port').value, self._board_time_s)
+        return SerialBridge(board, settings.serial_port, self._board_time_s)
 
     def _board_time_s(self):
         # The board runs on the steady wall clock, as the driver does (seconds since start):
@@ -214,45 +220,36 @@ class SimNode(Node):
         return (f', servos from a simulated {b.protocol} board at {b.board.baud} bit/s on '
                 f'{self._bridge.path}')
 
-    def _apply_serial(self):
-        targets = self._bridge.joint_targets(self.sim.time_s - self._sim_at_wall0)
+    def _apply_serial(self, bridge: 'SerialBridge') -> None:
+        targets = bridge.joint_targets(self.sim.time_s - self._sim_at_wall0)
         pos = np.full(len(self._names), math.nan)
         pos[self._serial_index] = targets
         self.sim.set_servo_targets(pos)
 
     # Parameters -------------------------------------------------------------------------
-    def _read_live_params(self):
-        g = self.get_parameter
-        real_time = g('real_time').value
-        if getattr(self, '_real_time', None) is not None and real_time != self._real_time:
+    def _check_settings(self, values: dict[str, typing.Any]) -> SimNodeSettings:
+        # A candidate set ({parameter name: value}, ParameterFlow): the whole settings object
+        # (ValueError names the field), and what the running node cannot switch.
+        settings = SimNodeSettings(**self._fields.values(SimNodeSettings, values))
+        if self._settings.lockstep and not settings.publish_clock:
+            raise ValueError('publish_clock must stay true in lockstep')
+        if self._bridge is not None and not settings.real_time:
+            raise ValueError('real_time must stay true behind a serial line (serial_port)')
+        return settings
+
+    def _apply_parameters(self, settings: SimNodeSettings, names: set[str]) -> None:
+        old, self._settings = self._settings, settings
+        if settings.real_time != old.real_time:
+            # Real time follows the wall clock from here.
             self._wall0 = self._wall.now()
             self._sim_at_wall0 = self.sim.time_s
             self._node_at_wall0 = self._now_s()
-        self._real_time = real_time
-        self._publish_clock = g('publish_clock').value
-        self._camera = g('camera_enabled').value
-        self._timeout = g('command_timeout_s').value
-        self._extrapolation = g('command_extrapolation_s').value
-        if getattr(self, '_follower', None) is not None:
-            self._follower.extrapolation_s = self._extrapolation
-        self._state_dt = 1.0 / g('state_rate_hz').value
-        self._diag_rate = g('diagnostics_rate_hz').value
-
-    def _apply_parameters(self, _settings, names):
-        self._read_live_params()
+        self._follower.extrapolation_s = settings.command_extrapolation_s
         if 'diagnostics_rate_hz' in names:
             self._diag_timer.cancel()
             self.destroy_timer(self._diag_timer)
-            self._diag_timer = self.create_timer(1.0 / self._diag_rate, self._diag_guarded,
-                                                 clock=self._wall)
-
-    def _check_settings(self, values):
-        settings = SimNodeSettings(**self._fields.values(SimNodeSettings, values))
-        if self._lockstep and not settings.publish_clock:
-            raise ValueError('publish_clock must stay true in lockstep')
-        if getattr(self, '_bridge', None) and not settings.real_time:
-            raise ValueError('real_time must stay true behind a serial line (serial_port)')
-        return settings
+            self._diag_timer = self.create_timer(1.0 / settings.diagnostics_rate_hz,
+                                                 self._diag_guarded, clock=self._wall)
 
     # Input ------------------------------------------------------------------------------
     def _now_s(self):
@@ -285,7 +282,7 @@ class SimNode(Node):
             self.get_logger().info('joint_commands again: following them')
         self._holding = False
         self._apply_command()
-        if self._lockstep:
+        if self._settings.lockstep:
             stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             if self._lock.command(stamp_ns) and not self._finished:
                 self._advance_period()
@@ -299,9 +296,9 @@ class SimNode(Node):
         # possible, or with an implausible stamp (none, a bag replayed without --clock, a
         # clock far off), the command counts as new.
         stamp_s = stamp.sec + stamp.nanosec * 1e-9
-        if self._publish_clock:
+        if self._settings.publish_clock:
             age = self.sim.time_s - stamp_s
-        elif self._real_time:
+        elif self._settings.real_time:
             age = self.sim.time_s - self._sim_time_of(stamp_s)
         else:
             return 0.0
@@ -333,7 +330,7 @@ class SimNode(Node):
                 f'gait/state ignored for the report: {", ".join(bad)} not finite',
                 throttle_duration_sec=5.0)
             return
-        t = (msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 if self._publish_clock
+        t = (msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 if self._settings.publish_clock
              else self.sim.time_s)
         if self._gait_reports and t < self._gait_reports[-1][0]:
             return
@@ -342,14 +339,15 @@ class SimNode(Node):
                                    values.get('correction', math.nan)))
 
     def _check_timeout(self):
-        if self._holding or not self._follower.active or self._timeout <= 0.0:
+        timeout_s = self._settings.command_timeout_s
+        if self._holding or not self._follower.active or timeout_s <= 0.0:
             return
-        if self._now_s() - self._cmd_arrival > self._timeout:
+        if self._now_s() - self._cmd_arrival > timeout_s:
             self._holding = True
             self._last_cmd = None
             self.sim.hold_pose()
             self._follower.hold(self.sim.joint_positions)
-            self.get_logger().warning(f'no joint_commands for {self._timeout:g} s: holding '
+            self.get_logger().warning(f'no joint_commands for {timeout_s:g} s: holding '
                                       'the pose')
 
     # Stepping ---------------------------------------------------------------------------
@@ -357,11 +355,11 @@ class SimNode(Node):
         if self._finished:
             return
         self._check_timeout()
-        if self._lockstep:
+        if self._settings.lockstep:
             self._tick_lockstep()
             return
         dt = self.sim_params.dt_s
-        if self._real_time:
+        if self._settings.real_time:
             wall = (self._wall.now() - self._wall0).nanoseconds * 1e-9
             target = self._sim_at_wall0 + wall
             lag = target - self.sim.time_s
@@ -382,20 +380,21 @@ class SimNode(Node):
 
     def _physics_step(self):
         if self._bridge is not None:
-            self._apply_serial()
+            self._apply_serial(self._bridge)
         elif self._follower.active:
             self._apply_command()
         self.sim.step()
-        if self._recorder is not None and self.sim.time_s + 1e-9 >= self._warmup_s:
-            self._recorder.record(self.sim)
+        recorder = self._recorder
+        if recorder is not None and self.sim.time_s + 1e-9 >= self._settings.report_warmup_s:
+            recorder.record(self.sim)
         self._publish_due()
-        if 0.0 < self._run_duration_s <= self.sim.time_s + 1e-9:
+        if 0.0 < self._settings.run_duration_s <= self.sim.time_s + 1e-9:
             self._finish()
 
     def _finish(self):
         # The run is over: stop stepping (the servos hold), write the report once.
         self._finished = True
-        self.get_logger().info(f'run_duration_s = {self._run_duration_s:g} s of sim time '
+        self.get_logger().info(f'run_duration_s = {self._settings.run_duration_s:g} s of sim time '
                                'reached: the simulation stops')
         self._write_report_once()
 
@@ -406,7 +405,8 @@ class SimNode(Node):
             self._report = self.write_report() or {}
         except (OSError, ValueError) as e:
             self._report = {}
-            self.get_logger().error(f'report_path {self._report_path!r}: not written: {e}')
+            self.get_logger().error(f'report_path {self._settings.report_path!r}: not '
+                                    f'written: {e}')
 
     def _tick_lockstep(self):
         # Wall-clock side of the lockstep: the first period needs no command (gait_node's
@@ -457,10 +457,12 @@ class SimNode(Node):
         # between topics, and an IMU sample that reaches gait_node after the clock misses
         # its tick (runs then stop repeating).
         lock.clock_pending = True
-        self._clock_timer.reset()
+        if self._clock_timer is not None:     # it is, in lockstep (the only caller)
+            self._clock_timer.reset()
 
     def _on_clock_timer(self):
-        self._clock_timer.cancel()
+        if self._clock_timer is not None:     # it is: this is its callback
+            self._clock_timer.cancel()
         if self._lock.clock_pending:
             self._publish_clock_msg()
 
@@ -470,25 +472,26 @@ class SimNode(Node):
         self._pub_clock.publish(ClockMsg(clock=time_msg(self._types, self._lock.clock_ns)))
 
     def _stamp_ns(self):
-        if self._publish_clock:
+        if self._settings.publish_clock:
             return int(round(self.sim.time_s * 1e9))
         return self.get_clock().now().nanoseconds
 
     def _publish_due(self):
         t = self.sim.time_s
         stamp = None
-        if self._publish_clock and not self._lockstep:
+        if self._settings.publish_clock and not self._settings.lockstep:
             stamp = self._stamp_ns()
             self._pub_clock.publish(ClockMsg(clock=time_msg(self._types, stamp)))
         for sample in self._imu.update(t, self.sim.imu):
             self._publish_imu(sample)
         due_state = t + 1e-9 >= self._next['state']
-        due_cam = self._camera and t + 1e-9 >= self._next['camera']
+        due_cam = self._settings.camera_enabled and t + 1e-9 >= self._next['camera']
         if not (due_state or due_cam):
             return
         stamp = self._stamp_ns() if stamp is None else stamp
         if due_state:
-            self._next['state'] = advance(self._next['state'], self._state_dt, t)
+            self._next['state'] = advance(self._next['state'],
+                                          1.0 / self._settings.state_rate_hz, t)
             self._publish_state(stamp)
         if due_cam:
             self._next['camera'] = advance(self._next['camera'],
@@ -508,9 +511,9 @@ class SimNode(Node):
 
     def _publish_imu(self, sample):
         # Stamped with when the sample was taken (a driver's stamp), not when it is sent.
-        if self._publish_clock:
+        if self._settings.publish_clock:
             stamp = int(round(sample.t_s * 1e9))
-        elif self._real_time:
+        elif self._settings.real_time:
             stamp = int(round(self._node_time_of(sample.t_s) * 1e9))
         else:
             late_ns = int(round((self.sim.time_s - sample.t_s) * 1e9))
@@ -532,7 +535,7 @@ class SimNode(Node):
         level, message = 'ok', 'running'
         if self._holding:
             level, message = 'warn', 'no joint_commands: holding the pose'
-        elif self._real_time and self._behind_s > 0.0:
+        elif self._settings.real_time and self._behind_s > 0.0:
             level, message = 'warn', 'slower than real time'
         age = None if self._cmd_arrival is None else self._now_s() - self._cmd_arrival
         values = {
@@ -558,30 +561,33 @@ class SimNode(Node):
             self._recorder.set_gait(*zip(*self._gait_reports))
         series = self._recorder.series(sp)
         wall = (self._wall.now() - self._wall0).nanoseconds * 1e-9
-        report = sim_node_report(series, sp, self._warmup_s, {
-            'source': 'sim_node', 'lockstep': self._lockstep,
-            'real_time': self._real_time, 'sim_time_s': self.sim.time_s,
+        settings = self._settings
+        lockstep = settings.lockstep
+        report = sim_node_report(series, sp, settings.report_warmup_s, {
+            'source': 'sim_node', 'lockstep': lockstep,
+            'real_time': settings.real_time, 'sim_time_s': self.sim.time_s,
             'wall_time_s': wall, 'physics_steps': self.sim.step_count,
             'commands_received': self._received, 'commands_rejected': self._rejected,
             'gait_reports': len(self._gait_reports),
-            'command_extrapolation_s': self._extrapolation,
-            'lockstep_periods': self._lock.periods if self._lockstep else None,
-            'lockstep_period_s': self._lock.period_ns * 1e-9 if self._lockstep else None,
-            'lockstep_late_commands': self._lock.late if self._lockstep else None})
-        write_json(self._report_path, report)
+            'command_extrapolation_s': settings.command_extrapolation_s,
+            'lockstep_periods': self._lock.periods if lockstep else None,
+            'lockstep_period_s': self._lock.period_ns * 1e-9 if lockstep else None,
+            'lockstep_late_commands': self._lock.late if lockstep else None})
+        write_json(settings.report_path, report)
 
-        self.get_logger().info(f'report written to {self._report_path}')
+        self.get_logger().info(f'report written to {settings.report_path}')
         return report
 
     def destroy_node(self):
         """Write the report (if asked for), close the simulation, then destroy the node."""
-        if getattr(self, '_bridge', None) is not None:
-            self._bridge.close()
+        bridge = getattr(self, '_bridge', None)
+        if bridge is not None:
+            bridge.close()
             self._bridge = None
         if getattr(self, 'sim', None) is not None:
             self._write_report_once()
             self.sim.close()
-            self.sim = None
+            del self.sim      # closed: a second destroy_node finds none
         return super().destroy_node()
 
 
@@ -642,7 +648,7 @@ def sim_node_report(series, sim_params, warmup_s, run_info):
     from snake_sim.evaluation.metrics import metrics_after_warmup
     from snake_sim.evaluation.report import SCHEMA
     sp = sim_params
-    out = {'schema': SCHEMA}
+    out: dict[str, typing.Any] = {'schema': SCHEMA}
     out.update(metrics_after_warmup(series, warmup_s, sp.body_length_m, sp.physics_rate_hz))
     wall = run_info.get('wall_time_s') or 0.0
     out['real_time_factor'] = run_info['sim_time_s'] / wall if wall > 0 else None
