@@ -61,11 +61,11 @@ def test_mypy_checks_every_module_and_the_cores_strictly():
     assert wanted <= modules, sorted(wanted - modules)
     for option in ('disallow_untyped_defs', 'disallow_incomplete_defs'):
         assert cfg[strict[0]].getboolean(option), f'{option} is off for the cores'
-    # Only the two nodes being rewritten on another branch (issue 17) are skipped.
+    # No module of ours is skipped (the sections that ignore errors are for none).
     skipped = {m for s in cfg.sections() if s.startswith('mypy-')
                and cfg[s].getboolean('ignore_errors', False)
                for m in s[len('mypy-'):].split(',')}
-    assert skipped <= {'snake_sim.sim_node', 'snake_driver.driver_node'}, skipped
+    assert not skipped, skipped
 
 
 @needs_mypy
