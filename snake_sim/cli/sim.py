@@ -54,9 +54,11 @@ def add_gait_arguments(ap, omega_default=1.25 * math.pi,
     """Add snake-sim's gait options (the starting GaitParams) to ap; returns the group."""
     from snake_gait.correction_modes import correction_modes
     from snake_gait.gaits import gait_names
+    from snake_gait.params import GaitParams
+    gp = GaitParams()     # the defaults are GaitParams' (snake_common.fields), stated once
     g = ap.add_argument_group('gait')
-    g.add_argument('--gait', choices=gait_names(), default='serpentine',
-                   help='the gait (default serpentine); its ground and amplitude default to '
+    g.add_argument('--gait', choices=gait_names(), default=gp.gait,
+                   help=f'the gait (default {gp.gait}); its ground and amplitude default to '
                    "those it is measured at (docs/gait.md, 'Gaits')")
     g.add_argument('--omega', type=_finite, default=omega_default, help=omega_help)
     amp = g.add_mutually_exclusive_group()
@@ -65,23 +67,26 @@ def add_gait_arguments(ap, omega_default=1.25 * math.pi,
     amp.add_argument('--winding-deg', dest='winding', type=_finite, default=None,
                      help='winding angle a, deg (default 60: the thesis gait, alpha 41.04; '
                      "other gaits: the gait's own alpha)")
-    g.add_argument('--kn', type=_positive(float), default=1.0, help='body waves (default 1)')
-    g.add_argument('--gamma-deg', dest='gamma', type=_finite, default=0.0,
-                   help='joint bias, deg; positive turns left (default 0)')
+    g.add_argument('--kn', type=_positive(float), default=gp.kn,
+                   help=f'body waves (default {gp.kn:g})')
+    gamma_deg = math.degrees(gp.gamma)
+    g.add_argument('--gamma-deg', dest='gamma', type=_finite, default=gamma_deg,
+                   help=f'joint bias, deg; positive turns left (default {gamma_deg:g})')
     g.add_argument('--correction', choices=correction_modes(), default=None,
                    help="head correction (default 'off'; with --compare the corrected run "
                    "uses this, default 'kinematic')")
-    g.add_argument('--correction-gain', dest='g', type=_finite, default=1.0,
-                   help="coupling gain g ('fixed'; default 1.0)")
-    g.add_argument('--correction-phase', dest='h', type=_finite, default=8.28,
-                   help="coupling phase h, in units of beta ('fixed'; default 8.28)")
-    g.add_argument('--n-segments', type=int, default=9)
+    g.add_argument('--correction-gain', dest='g', type=_finite, default=gp.correction_gain,
+                   help=f"coupling gain g ('fixed'; default {gp.correction_gain})")
+    g.add_argument('--correction-phase', dest='h', type=_finite, default=gp.correction_phase,
+                   help=f"coupling phase h, in units of beta ('fixed'; default "
+                   f'{gp.correction_phase})')
+    g.add_argument('--n-segments', type=int, default=gp.n_segments)
     g.add_argument('--omega-accel-rad-s2', dest='omega_accel', type=_positive(float),
-                   default=None,
-                   help='start-up ramp of omega, rad/s^2 (default: the gait default, 2.0)')
+                   default=None, help='start-up ramp of omega, rad/s^2 (default: the gait '
+                   f'default, {gp.omega_accel_rad_s2})')
     g.add_argument('--alpha-rate-rad-s', dest='alpha_rate', type=_positive(float),
-                   default=None,
-                   help='start-up ramp of alpha, rad/s (default: the gait default, 0.5)')
+                   default=None, help='start-up ramp of alpha, rad/s (default: the gait '
+                   f'default, {gp.alpha_rate_rad_s})')
     g.add_argument('--settle-cycles', type=_finite, default=1.0,
                    help='cycles after the ramp before the metrics window opens (default 1)')
     return g
@@ -90,7 +95,10 @@ def add_gait_arguments(ap, omega_default=1.25 * math.pi,
 def add_simulation_arguments(ap, duration_default=20.0,
                              duration_help='simulated time per run, s (default 20)'):
     """Add snake-sim's simulation and camera options to ap."""
-    from snake_sim.physics.params import GROUND_MODELS, SCENE_OBJECTS
+    from snake_sim.physics.params import GROUND_MODELS, SCENE_OBJECTS, SimNodeSettings
+    from snake_sim.physics.params import SimParams
+    # The defaults are SimParams' and (scene, actuation, baud) sim_node's, stated once.
+    sp, node = SimParams(), SimNodeSettings()
     s = ap.add_argument_group('simulation')
     # At most what an episode takes (snake_sim.evaluation.episode): a usage error, exit 2.
     s.add_argument('--duration-s', dest='duration', type=_positive(float, 1e5, 's'),
@@ -99,13 +107,14 @@ def add_simulation_arguments(ap, duration_default=20.0,
     s.add_argument('--ground', choices=GROUND_MODELS, default=None,
                    help="default: the gait's ground (wheels for serpentine, isotropic for "
                    'the others)')
-    s.add_argument('--scene', default='cubes',
+    s.add_argument('--scene', default=node.scene,
                    help='objects, comma separated: flat (none) or any of '
-                   f"{', '.join(SCENE_OBJECTS)} (default cubes)")
-    s.add_argument('--start-heading-deg', dest='start_heading', type=_finite, default=0.0,
+                   f"{', '.join(SCENE_OBJECTS)} (default {node.scene})")
+    s.add_argument('--start-heading-deg', dest='start_heading', type=_finite,
+                   default=math.degrees(sp.start_heading_rad),
                    help="robot's start heading in the world, deg")
     s.add_argument('--physics-rate-hz', dest='physics_rate', type=_positive(float),
-                   default=240.0, help='Hz (default 240)')
+                   default=sp.physics_rate_hz, help=f'Hz (default {sp.physics_rate_hz:g})')
     s.add_argument('--command-rate-hz', dest='command_rate', type=_positive(float),
                    default=None,
                    help='gait command rate, Hz (default: every physics step; 50 with '
@@ -115,12 +124,12 @@ def add_simulation_arguments(ap, duration_default=20.0,
                    'ticks at --command-rate-hz (50 Hz), the servos follow each command by its '
                    'velocity, the gait reads the modelled head IMU (its samples late, noisy, '
                    'biased as --profile says)')
-    s.add_argument('--actuation', default='ideal', choices=ACTUATIONS,
+    s.add_argument('--actuation', default=node.actuation, choices=ACTUATIONS,
                    help='with --pipeline: the command path to the servos: ideal (each command '
                    'followed at every physics step, only the simulation has it) or a board '
                    "(the driver's actuation chain and link, frames at its cadence, the board "
                    'model: what a robot with that controller gets)')
-    s.add_argument('--baud', type=int, default=0,
+    s.add_argument('--baud', type=int, default=node.actuation_baud,
                    help='with --actuation BOARD: its line speed, bit/s (default: the '
                    "protocol's; the LSC boards ship at 9600)")
     s.add_argument('--profile', default='ideal',
@@ -128,21 +137,24 @@ def add_simulation_arguments(ap, duration_default=20.0,
                    'config/profiles, e.g. realistic (100 Hz IMU 30 ms late, gyro noise and '
                    'bias, no orientation)')
     s.add_argument('--servo-max-speed-rad-s', dest='servo_speed', type=_positive(float),
-                   default=6.0,
-                   help='servo speed limit, rad/s (default 6)')
+                   default=sp.servo_max_speed_rad_s,
+                   help=f'servo speed limit, rad/s (default {sp.servo_max_speed_rad_s:g})')
     s.add_argument('--servo-max-torque-n-m', dest='servo_torque', type=_positive(float),
-                   default=1.0,
-                   help='servo torque limit, N m (default 1)')
+                   default=sp.servo_max_torque_n_m,
+                   help=f'servo torque limit, N m (default {sp.servo_max_torque_n_m:g})')
     c = ap.add_argument_group('camera')
     c.add_argument('--no-camera', action='store_true',
                    help='no head camera (fastest; no video, no camera metrics)')
-    c.add_argument('--camera-size-px', dest='camera_size', default='160x120',
-                   help='WxH px (default 160x120)')
+    size = f'{sp.camera_width_px}x{sp.camera_height_px}'
+    c.add_argument('--camera-size-px', dest='camera_size', default=size,
+                   help=f'WxH px (default {size})')
+    # Rounded: in degrees the field's radians(57.8) is 57.79999999999999 (the same camera).
     c.add_argument('--camera-hfov-deg', dest='camera_fov', type=_positive(float),
-                   default=57.8,
+                   default=round(math.degrees(sp.camera_hfov_rad), 10),
                    help='horizontal field of view, deg')
     c.add_argument('--camera-rate-hz', dest='camera_rate', type=_positive(float),
-                   default=30.0, help='frames per second (default 30)')
+                   default=sp.camera_rate_hz,
+                   help=f'frames per second (default {sp.camera_rate_hz:g})')
 
 
 def build_parser():
