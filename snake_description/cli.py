@@ -24,6 +24,7 @@ import math
 import sys
 
 from snake_common.cli_support import ArgumentParser, in_degrees, parse_args, run_main
+from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_description.urdf import build_urdf, ROS2_CONTROL_HARDWARE
 
 
@@ -36,7 +37,8 @@ def build_parser():
     """Return the argument parser of snake-urdf."""
     ap = ArgumentParser(prog='snake-urdf',
                         description="Print the snake robot's URDF (generated).")
-    ap.add_argument('--n-segments', type=int, default=9, help='segments (default 9)')
+    ap.add_argument('--n-segments', type=int, default=DEFAULT_N_SEGMENTS,
+                    help=f'segments (default {DEFAULT_N_SEGMENTS})')
     ap.add_argument('--spacing-m', dest='spacing', type=float, default=0.11,
                     help='joint spacing, m (default 0.11)')
     ap.add_argument('--segment-mass-kg', dest='segment_mass', type=float, default=0.2,

@@ -22,16 +22,16 @@ launch_ros when they are called (inside a launch), so this module imports anywhe
 import os
 import tempfile
 
+from snake_common.joints import DEFAULT_N_SEGMENTS
 import yaml
 
 PACKAGE = 'snake_robot'
 # The namespace written in rviz/snake.rviz; rewritten when `namespace` differs.
 RVIZ_NAMESPACE = 'snake'
-DEFAULT_N_SEGMENTS = 9
 
 
 def n_segments_from(params_file):
-    """Return n_segments from the `/**` section of params_file (9 if it is not set there)."""
+    """Return n_segments from the `/**` section of params_file (DEFAULT_N_SEGMENTS if unset)."""
     with open(params_file) as f:
         data = yaml.safe_load(f) or {}
     for key in ('/**', '**'):

@@ -40,7 +40,8 @@ free-floating base, and a massless one would be fixed to the world, so the head 
 import math
 from xml.sax.saxutils import quoteattr
 
-from snake_common.joints import check_n_segments, joint_names, pitch_name, yaw_name
+from snake_common.joints import check_n_segments, DEFAULT_N_SEGMENTS, joint_names
+from snake_common.joints import pitch_name, yaw_name
 from snake_common.validation import in_range
 
 # The camera sits at the front of the head, a little above its centre line.
@@ -87,10 +88,11 @@ def _inertial(m, ixx, iyy, izz, x=0.0):
             f'    </inertial>\n')
 
 
-def build_urdf(n_segments=9, spacing_m=0.11, segment_length_m=0.10, segment_width_m=0.06,
-               segment_height_m=0.05, segment_mass_kg=0.2, joint_limit_rad=math.pi / 2.0,
-               max_torque_n_m=1.0, max_speed_rad_s=6.0, sensor_frames=True,
-               wheel_visuals=True, name='snake', root_link=True, ros2_control=None,
+def build_urdf(n_segments=DEFAULT_N_SEGMENTS, spacing_m=0.11, segment_length_m=0.10,
+               segment_width_m=0.06, segment_height_m=0.05, segment_mass_kg=0.2,
+               joint_limit_rad=math.pi / 2.0, max_torque_n_m=1.0, max_speed_rad_s=6.0,
+               sensor_frames=True, wheel_visuals=True, name='snake', root_link=True,
+               ros2_control=None,
                ros2_control_topics=('/snake/joint_commands', '/snake/joint_states')):
     """
     Return the URDF (a string) of an n-segment snake with a yaw and a pitch axis per joint.

@@ -26,6 +26,7 @@ import math
 import typing
 
 from snake_common.fields import dep, field, ref, validate
+from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_common.validation import one_of
 from snake_gait import serpenoid
 from snake_gait.registry import correction_modes, gait_names, OMEGA_MAX_RAD_S
@@ -83,8 +84,8 @@ class GaitParams:
         prototype drifted about 5 deg per cycle).
     """
 
-    n_segments: int = field(9, 'number of rigid segments (joints = n_segments - 1 per axis)',
-                            '', 2, 64, read_only=True)
+    n_segments: int = field(DEFAULT_N_SEGMENTS, 'number of rigid segments (joints = '
+                            'n_segments - 1 per axis)', '', 2, 64, read_only=True)
     gait: str = field('serpentine', 'the gait, one of the registered gaits (snake_gait.gaits): '
                       + ', '.join(GAITS), check=False)
     omega: float = field(0.0, 'wave frequency; positive = forward (head first)', 'rad/s',
@@ -183,7 +184,7 @@ class GaitParams:
                 f'gamma = {self.gamma!r})')
 
     @classmethod
-    def from_winding(cls, a: float, kn: float = 1.0, n_segments: int = 9,
+    def from_winding(cls, a: float, kn: float = 1.0, n_segments: int = DEFAULT_N_SEGMENTS,
                      **kwargs: typing.Any) -> 'GaitParams':
         """Build params from the winding angle a (rad) and kn, as the thesis states its gait."""
         beta = serpenoid.beta_from_kn(kn, n_segments)

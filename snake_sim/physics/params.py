@@ -26,6 +26,7 @@ import math
 import typing
 
 from snake_common.fields import dep, field, ref, validate
+from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_common.validation import one_of
 from snake_sim.physics.servo_model import PROFILES as SERVO_PROFILES
 
@@ -75,8 +76,8 @@ class SimParams:
     camera_near_m, camera_far_m.
     """
 
-    n_segments: int = field(9, 'number of rigid segments (joints = n_segments - 1 per axis)',
-                            '', 2, 64, read_only=True)
+    n_segments: int = field(DEFAULT_N_SEGMENTS, 'number of rigid segments (joints = '
+                            'n_segments - 1 per axis)', '', 2, 64, read_only=True)
     spacing_m: float = field(0.11, 'joint spacing', 'm', 0.01, 10.0, read_only=True)
     segment_length_m: float = field(0.10, 'length of a segment box', 'm', 0.0,
                                     ref('spacing_m', 10.0), low_open=True, read_only=True)
