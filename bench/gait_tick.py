@@ -80,7 +80,8 @@ def main():
     ]
     print(f'gait core, 16 joints, {TICKS} ticks x {ROUNDS} rounds each (python '
           f'{sys.version.split()[0]}, numpy {np.__version__})')
-    rounds = {name: [] for name, *_ in cases}
+    # name -> per round (median us, p99 us, CPU p99 us)
+    rounds: dict[str, list[tuple[float, float, float]]] = {name: [] for name, *_ in cases}
     for _ in range(ROUNDS):
         for name, p, sensors, switch in cases:
             rounds[name].append(measure(p, sensors, switch))

@@ -98,7 +98,7 @@ def per_cycle_peaks(series, rate_hz):
     yr = np.degrees(np.abs(lowpass(np.asarray(series['head_yaw_rate']), rate_hz)))
     ph = np.asarray(series['phase'], dtype=float)
     t = np.asarray(series['t'], dtype=float)
-    out = []
+    out: list[tuple[float, float]] = []
     ok = np.isfinite(ph)
     if not ok.any():
         return out
@@ -198,7 +198,7 @@ def main(argv=None):
                          'tables one after the other), running nothing')
     a = ap.parse_args(argv)
     if a.from_json:
-        data = {'table': [], 'steps': [], 'wire': []}
+        data: dict[str, list] = {'table': [], 'steps': [], 'wire': []}
         for path in a.from_json:
             with open(path, encoding='utf-8') as f:
                 one = json.load(f)
@@ -266,7 +266,7 @@ def main(argv=None):
         print('|---|---|---|---|')
         for b in boards:
             print(f'| {b} | {_step_cells(steps, b)} |')
-    wire = []
+    wire: list[dict] = []
     if a.wire:
         # One run at a time: real time needs the cores (each run has its own domain).
         wire = [_wire((b, m, a.warmup_s, a.measure_s, a.out, a.domain_id + i))
@@ -278,12 +278,12 @@ def main(argv=None):
               'in process, median phase |')
         print('|---|---|---|---|---|---|---|---|')
         for b in boards:
-            off = next((w for w in wire if w['board'] == b and w['mode'] == 'off'), None)
+            off_wire = next((w for w in wire if w['board'] == b and w['mode'] == 'off'), None)
             for w in (w for w in wire if w['board'] == b):
                 inproc = next((e['peak_median'] for e in table
                                if e['board'] == b and e['mode'] == w['mode']), math.nan)
-                rp = off['peak'] / w['peak'] if off else math.nan
-                rr = off['rms'] / w['rms'] if off else math.nan
+                rp = off_wire['peak'] / w['peak'] if off_wire else math.nan
+                rr = off_wire['rms'] / w['rms'] if off_wire else math.nan
                 print(f"| {b} {BOARDS[b][0]} | {w['mode']} | {w['peak']:.1f} | "
                       f"{w['peak_unfiltered']:.1f} | {w['rms']:.1f} | {rp:.1f}x | {rr:.1f}x | "
                       f'{inproc:.1f} |')

@@ -39,6 +39,7 @@ import platform
 import statistics
 import sys
 import time
+import typing
 
 import numpy as np
 
@@ -209,6 +210,7 @@ def main(argv=None):
           f'{args.duration:g} s sim each, --jobs {args.jobs}', flush=True)
     reports = {}
     t0 = time.perf_counter()
+    results: typing.Iterator
     if args.jobs > 1:
         pool = multiprocessing.get_context('spawn').Pool(args.jobs, initializer=_nice)
         results = pool.imap_unordered(_run, jobs)

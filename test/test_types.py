@@ -52,6 +52,7 @@ def test_mypy_checks_every_module_and_the_cores_strictly():
     cfg = _config()
     files = {f.strip() for f in cfg['mypy']['files'].replace('\n', ' ').split(',') if f.strip()}
     assert set(PACKAGES) <= files, sorted(set(PACKAGES) - files)     # every package, whole
+    assert {'tools', 'bench'} <= files, files                          # and the scripts
     assert cfg['mypy'].getboolean('check_untyped_defs')
     wanted = set(CORES)
     strict = [s for s in cfg.sections() if s.startswith('mypy-')
