@@ -247,6 +247,10 @@ class DriverNode(LifecycleNode):
         self._settings = settings
         if getattr(self, '_watchdog', None) is not None:
             self._watchdog.timeout_s = settings.command_timeout_s
+        link, chain = getattr(self, '_link', None), getattr(self, '_chain', None)
+        if link is not None and chain is not None:
+            # Live, as documented: past the frames' lead (servo_chain's rule), at once.
+            chain.extrapolation_s = settings.command_extrapolation_s + max(link.lead_s)
 
     # ---------------------------------------------------------------- callbacks
 
