@@ -368,6 +368,12 @@ def _write_docs(path, data):
                 f"{_fmt(off['peak'] / w['peak'] if off else None, suffix='x')} | "
                 f"{_fmt(off['rms'] / w['rms'] if off else None, suffix='x')} | "
                 f'{_fmt(inproc)} |')
+        pairs = [(w['peak'], next((e['peak_median'] for e in table if e['board'] == w['board']
+                                   and e['mode'] == w['mode']), None)) for w in wire]
+        pairs = [(a, b) for a, b in pairs if b]
+        close = sum(abs(b - a) <= 0.15 * a for a, b in pairs)
+        lines += ['', f"The in-process median phase within 15 % of the wire's peak: {close} of "
+                  f'{len(pairs)} rows.']
     text = '\n'.join(lines) + '\n'
     if path == '-':
         sys.stdout.write(text)
