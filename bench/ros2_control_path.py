@@ -19,12 +19,13 @@ Benchmark: the snake behind controller_manager against the direct path, through 
     make test-ros   # or colcon build: snake_robot installed in build/ros_ws
     source build/ros_ws/install/setup.bash
     python3 bench/ros2_control_path.py [--modes off,tuned,feedback]
-        [--paths direct,trajectory,forward] [--warmup-s 20] [--measure-s 12]
+        [--paths direct,trajectory,forward] [--warmup-s 20] [--measure-s 12] [--sim-time]
         [--update-rate HZ] [--domain-id N] [--out bench_out/ros2_control]
 
 Each run is `ros2 launch snake_robot sim.launch.py rviz:=false teleop:=false joy:=false
-ros2_control:=<false|true> ros2_control_stream:=<trajectory|forward>` (the path a user runs:
-sim_node on /clock in real time, gait_node at 50 Hz; with ros2_control, ros2_control_node
+ros2_control:=<false|true> ros2_control_stream:=<trajectory|forward> use_sim_time:=<false|true>`
+(the path a user runs: sim_node in real time, every node on the system clock, or on /clock
+with --sim-time; gait_node at 50 Hz; with ros2_control, ros2_control_node
 with TopicBasedSystem and the spawners; the gait's stream goes to gait_trajectory_controller
 (path trajectory) or to the forward position and velocity controllers (path forward)) with
 a params_file of config/snake.yaml plus the thesis gait (alpha 41.04 deg, omega 1.25 pi
@@ -173,7 +174,7 @@ def _controllers_file(path, update_rate):
     return path
 
 
-def run(path, mode, out_dir, warmup_s, measure_s, update_rate=None, sim_time=True):
+def run(path, mode, out_dir, warmup_s, measure_s, update_rate=None, sim_time=False):
     """Run one launch; return (report dict, delays list or None, copies sent)."""
     os.makedirs(out_dir, exist_ok=True)
     report = os.path.abspath(os.path.join(out_dir, 'report.json'))
@@ -186,8 +187,8 @@ def run(path, mode, out_dir, warmup_s, measure_s, update_rate=None, sim_time=Tru
            f'params_file:={params}']
     if path != 'direct':
         cmd.append(f'ros2_control_stream:={path}')
-    if not sim_time:
-        cmd.append('use_sim_time:=false')
+    # Every path on the same clock (sim.launch.py's default differs with ros2_control).
+    cmd.append(f'use_sim_time:={"true" if sim_time else "false"}')
     if update_rate and path != 'direct':
         cmd.append('controllers_file:=' + _controllers_file(
             os.path.join(out_dir, 'controllers.yaml'), update_rate))
@@ -235,9 +236,9 @@ def main(argv=None):
     ap.add_argument('--measure-s', dest='measure', type=float, default=12.0)
     ap.add_argument('--update-rate', type=float, default=None,
                     help="controller_manager's update_rate, Hz (default: the controllers file's)")
-    ap.add_argument('--wall-clock', action='store_true',
-                    help='use_sim_time:=false: every node on the system clock, as on the robot '
-                    '(sim_node maps the stamps onto simulation time); default: /clock')
+    ap.add_argument('--sim-time', action='store_true',
+                    help='use_sim_time:=true: every node on /clock; default: the system clock, '
+                    'as on the robot (sim_node maps the stamps onto simulation time)')
     ap.add_argument('--domain-id', type=int, default=None,
                     help='ROS_DOMAIN_ID of the runs (default: the environment)')
     ap.add_argument('--out', default='bench_out/ros2_control')
@@ -247,7 +248,8 @@ def main(argv=None):
     modes = [m for m in args.modes.split(',') if m]
     paths = [p for p in args.paths.split(',') if p]
     results = {}
-    print(f'sim.launch.py in real time, thesis gait, {args.warmup:g} s warm-up then '
+    print(f'sim.launch.py in real time on {"/clock" if args.sim_time else "the system clock"}, '
+          f'thesis gait, {args.warmup:g} s warm-up then '
           f'{args.measure:g} s measured (sim time), controller_manager update_rate '
           f'{args.update_rate or "of config/ros2_controllers.yaml"}, ROS_DOMAIN_ID '
           f'{os.environ.get("ROS_DOMAIN_ID", "0")}', flush=True)
@@ -257,7 +259,7 @@ def main(argv=None):
             try:
                 data, delays, copies = run(path, mode, os.path.join(args.out, path, mode),
                                            args.warmup, args.measure, args.update_rate,
-                                           not args.wall_clock)
+                                           args.sim_time)
             except RuntimeError as e:
                 print(f'  {path} {mode}: FAILED: {e}', flush=True)
                 return 1

@@ -59,9 +59,15 @@ def generate_launch_description():
         ["'seek.yaml' if '", LaunchConfiguration('seek'), "' == 'true' else 'sim.yaml'"])])
     arguments = common_arguments() + [
         DeclareLaunchArgument(
-            'use_sim_time', default_value='true', choices=['true', 'false'],
+            # ros2_control's update loop is paced by the system clock, and on /clock the
+            # update and its hardware's stamp can read different physics steps
+            # (docs/ros2_control.md): there every node takes the system clock, as on the robot.
+            'use_sim_time', default_value=PythonExpression(
+                ["'false' if '", LaunchConfiguration('ros2_control', default='false'),
+                 "' == 'true' else 'true'"]), choices=['true', 'false'],
             description='true: every node but sim_node and the joy node runs on /clock, '
-                        'which sim_node publishes (see sim_clock)'),
+                        'which sim_node publishes (see sim_clock). Default: true, false with '
+                        'ros2_control:=true (docs/ros2_control.md)'),
         DeclareLaunchArgument(
             'sim_clock', default_value=use_sim_time, choices=['true', 'false'],
             description='true: sim_node publishes /clock (publish_clock). Default: '

@@ -44,7 +44,7 @@ EXPECTED_ARGUMENTS = {
 ISSUE_ARGUMENTS = {'namespace', 'params_file', 'use_sim_time', 'gui', 'port', 'protocol',
                    'joy_config', 'rviz', 'log_level'}
 LITERAL_DEFAULTS = {
-    'sim.launch.py': {'namespace': 'snake', 'use_sim_time': 'true', 'gui': 'false',
+    'sim.launch.py': {'namespace': 'snake', 'gui': 'false',
                       'joy_config': 'game_controller', 'rviz': 'true', 'log_level': 'info',
                       'teleop': 'true', 'joy': 'true', 'gait_node': 'true', 'seek': 'false',
                       'joy_dev': '0', 'config_filepath': '', 'ros2_control': 'false',
@@ -313,7 +313,16 @@ def test_generate_launch_description_declares_documented_arguments(filename):
     arguments = {a.name: a for a in description.get_launch_arguments()}
     assert set(arguments) == EXPECTED_ARGUMENTS[filename]
     context = LaunchContext()
-    context.launch_configurations['use_sim_time'] = LITERAL_DEFAULTS[filename]['use_sim_time']
+    if filename == 'sim.launch.py':
+        # /clock, but the system clock with ros2_control (docs/ros2_control.md).
+        context.launch_configurations['ros2_control'] = 'true'
+        assert perform_substitutions(context, arguments['use_sim_time'].default_value) == \
+            'false'
+        context.launch_configurations['ros2_control'] = 'false'
+        assert perform_substitutions(context, arguments['use_sim_time'].default_value) == \
+            'true'
+    context.launch_configurations['use_sim_time'] = (
+        'true' if filename == 'sim.launch.py' else LITERAL_DEFAULTS[filename]['use_sim_time'])
     for name, argument in arguments.items():
         assert argument.description and len(argument.description) > 20, name
         expected = LITERAL_DEFAULTS[filename].get(name)

@@ -21,7 +21,8 @@ spawners leave joint_state_broadcaster and gait_trajectory_controller (the defau
 active and the forward pair and joint_trajectory_controller inactive, and the pad's deadman
 drives the snake forward with the hardware (TopicBasedSystem), not gait_node, publishing
 joint_commands to sim_node; (5) what the hardware sends sim_node at each update is the
-gait's target for the update's stamp, with the gait's velocities, on sim time (/clock);
+gait's target for the update's stamp, with the gait's velocities (every node on the system
+clock: sim.launch.py's default with ros2_control);
 (4) `ros2 control switch_controllers` to joint_trajectory_controller, a go-home trajectory,
 and back to the gait, with no commanded
 joint faster than the servo (servo_max_speed_rad_s) across both switches, the gait paused
@@ -168,16 +169,13 @@ class TestRos2ControlLaunch(unittest.TestCase):
         self.assertGreater(len(errors), len(hw) // 2)
         # gait_trajectory_controller samples the gait's segment at each update and the
         # hardware stamps it with that update: on time, not the forward stream's half an
-        # update late. On /clock the update's time and the hardware's stamp come from two
-        # clocks that read different physics steps (4.2 ms) more often the more loaded the
-        # machine is (a CI run: the median one step): the median is checked against two
-        # steps and the 90th percentile against one update plus two steps. On the system
-        # clock both read one clock: test_ros2_control_robot_launch checks 2 ms.
+        # update late (12 ms). One clock for all (the system clock): the median within
+        # 2 ms, the 90th percentile within 8.5 ms (a loaded machine).
         delays = sorted(abs(d) for d, _rms in errors)
-        self.assertLess(delays[len(delays) // 2], 0.0085, delays[-5:])
-        self.assertLess(delays[9 * len(delays) // 10], 0.0185, delays[-5:])
+        self.assertLess(delays[len(delays) // 2], 0.002, delays[-5:])
+        self.assertLess(delays[9 * len(delays) // 10], 0.0085, delays[-5:])
         rms = sorted(r for _d, r in errors)
-        self.assertLess(rms[len(rms) // 2], 0.025, rms[-5:])
+        self.assertLess(rms[len(rms) // 2], 0.005, rms[-5:])
         self.assertGreater(max(abs(v) for m in hw[-10:] for v in m.velocity), 0.1)
 
     def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
@@ -220,10 +218,10 @@ class TestRos2ControlLaunch(unittest.TestCase):
         with self.ros.lock:
             hw = [m for _t, m in self.hw[m0:]]
         # No commanded joint faster than the servo between two commands. Their stamps are
-        # sim time at a controller_manager update, as the node last heard /clock: each can
-        # be late by up to an update period plus a /clock period (more on a loaded machine),
-        # allowed for with STAMP_SLACK_S. Mid-wave some joint is about alpha (0.52 rad) from
-        # home: a jump to the gait's pose would be 8 rad/s or more by this measure.
+        # the controller_manager update's time, which can be late by up to an update period
+        # (more on a loaded machine), allowed for with STAMP_SLACK_S. Mid-wave some joint is
+        # about alpha (0.52 rad) from home: a jump to the gait's pose would be 8 rad/s or more
+        # by this measure.
         self.assertGreater(len(hw), 100)
         worst = 0.0
         for a, b in zip(hw, hw[1:]):
