@@ -322,7 +322,9 @@ class TestSimLaunch(unittest.TestCase):
             last = traj[-1][1]
             self.assertEqual(len(fwd[-1][1].data), 16)
         self.assertEqual(last.joint_names, self._latest('joint_commands').name)
-        self.assertEqual(len(last.points), 1)
+        # A segment: the tick's targets now, and two ticks on (snake_gait.ros2_control).
+        self.assertEqual(len(last.points), 2)
+        self.assertEqual(last.points[1].time_from_start.nanosec, 40_000_000)
 
 
 @launch_testing.post_shutdown_test()
