@@ -76,8 +76,10 @@ def test_ros2_bag_info_and_play_of_a_snake_sim_bag(tmp_path):
     listener = ros_env.Listener('bag_play_test')
     try:
         got = listener.listen(JointState, '/snake/joint_commands')
+        # --delay: the player's publisher and this subscription discover each other before
+        # the first message (a CI run lost the first 42 of 149 without it).
         ros_env.ros2('bag', 'play', str(bag), '--topics', '/snake/joint_commands',
-                     timeout=60.0)
+                     '--delay', '2', timeout=60.0)
         assert listener.wait_for(lambda: len(got) >= 0.9 * int(
             counts['/snake/joint_commands']), 5.0), (len(got), counts)
         msg = got[-1][1]
