@@ -257,11 +257,11 @@ class GaitNode(Node):
         vel = reorder(cmd.velocity, order)
         tick_ns = cmd.header.stamp.sec * 10**9 + cmd.header.stamp.nanosec
         acc = None
-        last = self._last_stream
-        if last is not None and 0.0 < (tick_ns - last[0]) * 1e-9 <= 3.0 * period_s:
+        previous = self._last_stream
+        if previous is not None and 0.0 < (tick_ns - previous[0]) * 1e-9 <= 3.0 * period_s:
             # The curvature from the last two ticks, as the robot's chain takes it.
-            gap_s = (tick_ns - last[0]) * 1e-9
-            acc = [(v - u) / gap_s for v, u in zip(vel, last[1])]
+            gap_s = (tick_ns - previous[0]) * 1e-9
+            acc = [(v - u) / gap_s for v, u in zip(vel, previous[1])]
         self._last_stream = (tick_ns, vel)
         now, ahead = stream_segment(reorder(cmd.position, order), vel, period_s,
                                     self._params.joint_limit_rad, acc)
