@@ -264,7 +264,8 @@ class GaitNode(Node):
             acc = [(v - u) / gap_s for v, u in zip(vel, previous[1])]
         self._last_stream = (tick_ns, vel)
         now, ahead = stream_segment(reorder(cmd.position, order), vel, period_s,
-                                    self._params.joint_limit_rad, acc)
+                                    self._params.joint_limit_rad, acc,
+                                    self._params.servo_max_speed_rad_s)
         traj = JointTrajectory()
         stamp_ns = tick_ns + int(round(self._settings.trajectory_stamp_offset_s * 1e9))
         if cmd.header.stamp.sec or cmd.header.stamp.nanosec:   # 0: "now" to the controller

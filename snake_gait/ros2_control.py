@@ -54,7 +54,8 @@ def reorder(values, order):
     return [float(values[i]) for i in order]
 
 
-def stream_segment(positions, velocities, period_s, limit_rad, accelerations=None):
+def stream_segment(positions, velocities, period_s, limit_rad, accelerations=None,
+                   max_speed_rad_s=math.inf):
     """
     Return the two points (positions, velocities) of one tick's streamed trajectory segment.
 
@@ -64,19 +65,27 @@ def stream_segment(positions, velocities, period_s, limit_rad, accelerations=Non
     joint_trajectory_controller that samples the segment (a cubic through the two points
     and their velocities, which holds a parabola exactly) at its own update sends the gait's
     target for that update, not a tick-old one. Where the curve would leave +-limit_rad the
-    second point stops at the limit with velocity 0.
+    second point stops at the limit with velocity 0. No velocity and no move to the second
+    point is faster than max_speed_rad_s (the servo's): where the gait's slew limit holds
+    the positions back (resuming from where the joints are), the controller's curve between
+    the points must not run ahead at the gait's own speed.
     """
     horizon_s = STREAM_TICKS * period_s
     acc = [0.0] * len(positions) if accelerations is None else accelerations
     ahead, ahead_v = [], []
-    for p, v, a in zip(positions, velocities, acc):
-        q = float(p) + (float(v) + 0.5 * float(a) * horizon_s) * horizon_s
-        w = float(v) + float(a) * horizon_s
+    vmax = float(max_speed_rad_s)
+    now_v = [max(-vmax, min(vmax, float(v))) for v in velocities]
+    for p, v, a in zip(positions, now_v, acc):
+        q = float(p) + (v + 0.5 * float(a) * horizon_s) * horizon_s
+        w = max(-vmax, min(vmax, v + float(a) * horizon_s))
+        reach = vmax * horizon_s
+        if abs(q - float(p)) > reach:
+            q = float(p) + math.copysign(reach, q - float(p))
         if abs(q) > limit_rad:
             q, w = max(-limit_rad, min(limit_rad, q)), 0.0
         ahead.append(q)
         ahead_v.append(w)
-    return (list(map(float, positions)), list(map(float, velocities))), (ahead, ahead_v)
+    return (list(map(float, positions)), now_v), (ahead, ahead_v)
 
 
 def stream_error(tick_s, tick, sent_s, sent):

@@ -102,6 +102,13 @@ def test_a_streamed_segment_stops_at_the_joint_limit():
     _now, ahead = stream_segment([0.5], [1.0], 0.02, 1.5708, accelerations=[-10.0])
     assert ahead[0] == pytest.approx([0.5 + 0.04 - 0.5 * 10.0 * 0.04**2])
     assert ahead[1] == pytest.approx([1.0 - 0.4])
+    # Nothing faster than the servo: a velocity (or a curvature) the slew-limited positions
+    # do not follow (resuming) leaves the segment at the servo's speed.
+    now, ahead = stream_segment([0.0, 0.0], [9.0, 1.0], 0.02, 1.5708,
+                                accelerations=[0.0, 500.0], max_speed_rad_s=6.0)
+    assert now[1] == [6.0, 1.0]
+    assert ahead[0] == pytest.approx([0.24, 0.24])
+    assert ahead[1] == pytest.approx([6.0, 6.0])
 
 
 def test_stream_error_measures_how_late_a_sent_command_is():
