@@ -1,4 +1,4 @@
-# gait_node's stream as trajectory segments (ros2_control_stream:=trajectory, the default, of
+# gait_node's stream as trajectory segments (ros2_control_stream:=trajectory of
 # sim.launch.py and robot.launch.py; docs/ros2_control.md): the launch files give gait_node
 # this file after the controllers file. gait_node pauses while gait_trajectory_controller is
 # not active.

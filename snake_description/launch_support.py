@@ -355,7 +355,7 @@ def ros2_control_arguments():
                         'hardware talks to sim_node or driver_node on joint_commands and '
                         'joint_states'),
         DeclareLaunchArgument(
-            'ros2_control_stream', default_value='trajectory',
+            'ros2_control_stream', default_value='forward',
             choices=['forward', 'trajectory'],   # ROS2_CONTROL_STREAMS (test_launch_files)
             description='ros2_control: how the gait reaches the hardware. trajectory: '
                         'gait_trajectory_controller (a segment per gait tick, sampled at '

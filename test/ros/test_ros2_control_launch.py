@@ -17,14 +17,13 @@ sim.launch.py ros2_control:=true: the snake behind a real controller_manager (is
 
 One launch (joy:=false rviz:=false; the pad is this test's Joy on /snake/joy), in order:
 (3) controller_manager reads the URDF's <ros2_control> block from robot_description, the
-spawners leave joint_state_broadcaster and gait_trajectory_controller (the default stream)
-active and the forward pair and joint_trajectory_controller inactive, and the pad's deadman
-drives the snake forward with the hardware (TopicBasedSystem), not gait_node, publishing
-joint_commands to sim_node; (5) what the hardware sends sim_node at each update is the
-gait's target for the update's stamp, with the gait's velocities (every node on the system
-clock: sim.launch.py's default with ros2_control);
-(4) `ros2 control switch_controllers` to joint_trajectory_controller, a go-home trajectory,
-and back to the gait, with no commanded
+spawners leave joint_state_broadcaster and the forward pair active and
+joint_trajectory_controller inactive, and the pad's deadman drives the snake forward with
+the hardware (TopicBasedSystem), not gait_node, publishing joint_commands to sim_node;
+(5) every gait tick reaches sim_node through controller_manager, positions and velocities
+as the gait computed them, stamped at the controller_manager update that took it, no
+earlier than the tick and within a bound; (4) `ros2 control switch_controllers` to
+joint_trajectory_controller, a go-home trajectory, and back to the gait, with no commanded
 joint faster than the servo (servo_max_speed_rad_s) across both switches, the gait paused
 while its controller is inactive and resumed from where the joints are. At the end
 launch_testing stops the launch with SIGINT: every process exits 0 and prints no traceback.
@@ -35,7 +34,7 @@ import threading
 import time
 import unittest
 
-from control_env import control_missing, controller_states, stream_errors
+from control_env import control_missing, controller_states
 import pytest
 import ros_env
 
@@ -57,7 +56,6 @@ SERVO_MAX_SPEED_RAD_S = 6.0       # config/snake.yaml servo_max_speed_rad_s
 STAMP_SLACK_S = 0.05              # how late a command's stamp may be (see test_3)
 CM = f'{NS}/controller_manager'
 FORWARD = ('forward_position_controller', 'forward_velocity_controller')
-STREAM = ('gait_trajectory_controller',)     # ros2_control_stream's default, trajectory
 JTC = 'joint_trajectory_controller'
 
 
@@ -130,8 +128,8 @@ class TestRos2ControlLaunch(unittest.TestCase):
         self.assertIs(self.ros.wait_for_nodes(
             NS, {'sim_node', 'gait_node', 'controller_manager', 'robot_state_publisher',
                  'teleop_node'}), True)
-        want = {'joint_state_broadcaster': 'active', STREAM[0]: 'active',
-                FORWARD[0]: 'inactive', FORWARD[1]: 'inactive', JTC: 'inactive'}
+        want = {'joint_state_broadcaster': 'active', FORWARD[0]: 'active',
+                FORWARD[1]: 'active', JTC: 'inactive'}
         deadline = time.monotonic() + 90.0
         states = {}
         while time.monotonic() < deadline:
@@ -155,7 +153,7 @@ class TestRos2ControlLaunch(unittest.TestCase):
         self.assertEqual(len(hw.velocity), 16)   # the gait's velocities go through too
         self.assertGreater(max(abs(v) for v in hw.velocity), 0.1)
 
-    def test_2_each_update_sends_the_gait_s_target_for_its_stamp(self):
+    def test_2_every_tick_reaches_sim_node_as_computed_and_in_time(self):
         self.assertTrue(self.deadman.is_set())
         with self.ros.lock:
             n0, m0 = len(self.gait), len(self.hw)
@@ -164,19 +162,38 @@ class TestRos2ControlLaunch(unittest.TestCase):
             gait = [m for _t, m in self.gait[n0:]]
             hw = [m for _t, m in self.hw[m0:]]
         self.assertGreater(len(gait), 100)
-        self.assertGreater(len(hw), 1.5 * len(gait))      # every update (100 Hz), not every tick
-        errors = stream_errors(gait, hw)
-        self.assertGreater(len(errors), len(hw) // 2)
-        # gait_trajectory_controller samples the gait's segment at each update and the
-        # hardware stamps it with that update: on time, not the forward stream's half an
-        # update late (12 ms). One clock for all (the system clock): the median within
-        # 2 ms, the 90th percentile within 8.5 ms (a loaded machine).
-        delays = sorted(abs(d) for d, _rms in errors)
-        self.assertLess(delays[len(delays) // 2], 0.002, delays[-5:])
-        self.assertLess(delays[9 * len(delays) // 10], 0.0085, delays[-5:])
-        rms = sorted(r for _d, r in errors)
-        self.assertLess(rms[len(rms) // 2], 0.005, rms[-5:])
-        self.assertGreater(max(abs(v) for m in hw[-10:] for v in m.velocity), 0.1)
+        first = {}
+        for m in hw:
+            first.setdefault(tuple(m.position), m)
+        delays, missing, paired_late = [], 0, 0
+        previous = gait[4]
+        for g in gait[5:-5]:       # the ends may fall outside the window
+            h, before, previous = first.get(tuple(g.position)), previous, g
+            if h is None:
+                missing += 1
+                continue
+            # Velocities come through a second controller: DDS keeps no order between the
+            # two topics, so an update can take a tick's positions before its velocities
+            # (then it sends the previous tick's). Anything else is a defect.
+            if list(h.velocity) != list(g.velocity):
+                self.assertTrue(before is not None and
+                                list(h.velocity) == list(before.velocity), (h, g))
+                paired_late += 1
+            delays.append(_stamp(h) - _stamp(g))
+        self.assertLessEqual(paired_late, len(gait) // 5, f'{paired_late} of {len(gait)} '
+                             "ticks went out with the previous tick's velocities")
+        # Every tick, exactly as computed (a dropped one would be a missing position).
+        self.assertLessEqual(missing, 2, f'{missing} of {len(gait)} ticks never reached')
+        # Stamped by the controller_manager's update, in time for sim_node to
+        # follow it (it trusts stamps up to 0.25 s either side of its clock). Each process
+        # reads sim time from /clock (240 Hz) as it reaches it, so two processes' clocks differ
+        # by their delivery: a CI run saw the update's stamp two clock ticks (8.3 ms) before
+        # the gait's. Allowed: 50 ms before (a fifth of what sim_node trusts), and the median
+        # not before the tick.
+        delays.sort()
+        self.assertGreater(delays[0], -0.05, delays[:5])
+        self.assertGreaterEqual(delays[len(delays) // 2], -1e-6, delays[:5])
+        self.assertLess(delays[len(delays) // 2], 0.1, delays[-5:])
 
     def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
         from builtin_interfaces.msg import Duration
@@ -187,7 +204,7 @@ class TestRos2ControlLaunch(unittest.TestCase):
         names = list(self._latest(self.hw).name)
         swing = max(abs(v) for v in self._positions().values())
         self.assertGreater(swing, 0.2)             # in the gait, mid-wave
-        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', *STREAM,
+        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', *FORWARD,
                      '--activate', JTC, timeout=30.0)
         pub = self.ros.node.create_publisher(JointTrajectory,
                                              f'{NS}/{JTC}/joint_trajectory', 10)
@@ -197,7 +214,14 @@ class TestRos2ControlLaunch(unittest.TestCase):
         home.points = [JointTrajectoryPoint(positions=[0.0] * len(names),
                                             velocities=[0.0] * len(names),
                                             time_from_start=Duration(sec=2))]
-        pub.publish(home)
+        # The controller's subscription may not have matched this new publisher when the
+        # first message goes out (the publisher sees it first; a volatile sample is then
+        # lost): again until the joints leave the gait's pose (a CI run saw it never move).
+        for _attempt in range(5):
+            pub.publish(home)
+            if self.ros.wait_for(
+                    lambda: max(abs(v) for v in self._positions().values()) < 0.8 * swing, 2.0):
+                break
         self.assertTrue(self.ros.wait_for(
             lambda: max(abs(v) for v in self._positions().values()) < 0.05, 15.0),
             self._positions())
@@ -211,17 +235,17 @@ class TestRos2ControlLaunch(unittest.TestCase):
         # (the hardware skips an update whose commands equal the joints' state)
         self.assertLessEqual(held, {tuple([0.0] * len(names))})
         ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', JTC,
-                     '--activate', *STREAM, timeout=30.0)
+                     '--activate', *FORWARD, timeout=30.0)
         self.assertTrue(self.ros.wait_for(
             lambda: max(abs(v) for v in self._positions().values()) > 0.2, 15.0))
         time.sleep(2.0)
         with self.ros.lock:
             hw = [m for _t, m in self.hw[m0:]]
         # No commanded joint faster than the servo between two commands. Their stamps are
-        # the controller_manager update's time, which can be late by up to an update period
-        # (more on a loaded machine), allowed for with STAMP_SLACK_S. Mid-wave some joint is
-        # about alpha (0.52 rad) from home: a jump to the gait's pose would be 8 rad/s or more
-        # by this measure.
+        # sim time at a controller_manager update, as the node last heard /clock: each can
+        # be late by up to an update period plus a /clock period (more on a loaded machine),
+        # allowed for with STAMP_SLACK_S. Mid-wave some joint is about alpha (0.52 rad) from
+        # home: a jump to the gait's pose would be 8 rad/s or more by this measure.
         self.assertGreater(len(hw), 100)
         worst = 0.0
         for a, b in zip(hw, hw[1:]):

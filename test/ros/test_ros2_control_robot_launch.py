@@ -19,7 +19,7 @@ The SSC-32 emulator on a pty as the servo board, joy and teleop off, gait/comman
 test. Checked: driver_node activates, the controllers come up, joint_commands come from the
 hardware (TopicBasedSystem, not gait_node), the gait's joint_1_yaw reaches the wire (the
 emulator's pulse follows the commanded angle through the calibration), and what the hardware
-sends is the gait's target for its stamp (the default trajectory stream on the system clock:
+sends is the gait's target for its stamp (ros2_control_stream:=trajectory on the system clock:
 gait_trajectory_controller samples the gait's segment at each update). At the end every
 process exits 0 on SIGINT, with no traceback.
 Skips with the reason where ROS or the bench's ros2_control layer is missing.
@@ -70,7 +70,7 @@ def generate_test_description():
         PythonLaunchDescriptionSource(ros_env.launch_file('robot.launch.py')),
         launch_arguments={'port': port.path, 'protocol': 'ssc32', 'joy': 'false',
                           'teleop': 'false', 'params_file': params_file,
-                          'ros2_control': 'true'}.items())
+                          'ros2_control': 'true', 'ros2_control_stream': 'trajectory'}.items())
     return launch.LaunchDescription([robot, launch_testing.actions.ReadyToTest()])
 
 
