@@ -697,20 +697,35 @@ class ServoLink:
         """
         if not self.protocol.settle_queries(self.channels):
             return True
-        after = self._last_move_t
         if self.protocol.knows_position:
-            tol = self.protocol.settle_tolerance_us
-            with self._lock:
-                return all(t > after and r is not None and s is not None and abs(r - s) <= tol
-                           for t, r, s in zip(self._readback_asked_t, self._readback,
-                                              self._sent_q))
+            return not self._unsettled()
+        after = self._last_move_t
         return self._moving is not None and self._moving[0] > after and not self._moving[1]
+
+    def _unsettled(self) -> list[int]:
+        """
+        Return the servos (indices) not yet read where they were sent since the last move.
+
+        Oldest read first: the next settle round asks these only, so that a missed reply
+        (a loaded machine, a noisy bus) delays the end of the ease but never starves the
+        servos at the end of the bus, as restarting every round at the first servo did.
+        """
+        after = self._last_move_t
+        tol = self.protocol.settle_tolerance_us
+        with self._lock:
+            rows = list(zip(self._readback_asked_t, self._readback, self._sent_q))
+        left = [i for i, (t, r, s) in enumerate(rows)
+                if not (t > after and r is not None and s is not None and abs(r - s) <= tol)]
+        return sorted(left, key=lambda i: rows[i][0])
 
     def _ask_settled(self, now: float) -> None:
         """Queue the settle queries unless some are under way (at most once a frame period)."""
         if self._pending is None and not self._query_queue and now >= self._next_settle_t \
                 and now >= self._line_free_t - _PACING_SLACK_S:
-            self._query_queue = self.protocol.settle_queries(self.channels)
+            channels = self.channels
+            if self.protocol.knows_position:
+                channels = [self.channels[i] for i in self._unsettled()]
+            self._query_queue = self.protocol.settle_queries(channels)
             self._next_settle_t = now + max(self.frame_period_s, 0.02)
             self._send_query(now)
 
@@ -825,8 +840,9 @@ class ServoLink:
         timeout = self.config.reply_timeout_s + line_time_s(
             len(query.request) + query.reply_len, self.config.baud, self.config.bits_per_byte)
         if now - sent_t > timeout:
+            # The rest of the round goes on (a read-back of many bus servos would otherwise
+            # start again at the first one after each miss, and never read the last ones).
             self._pending = None
-            self._query_queue = []
             self._missed_in_row += 1
             self._count('missed')
             self._count('errors')

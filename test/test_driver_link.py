@@ -274,6 +274,75 @@ def test_shutdown_releases_only_once_the_controller_says_the_move_ended(tmp_path
         port.close()
 
 
+class _LossyBus:
+    """A bus on which every n-th position reply is lost (noise, or a reply that came late)."""
+
+    def __init__(self, inner, n):
+        self.inner, self.n, self.replies, self.lost = inner, n, 0, 0
+        self.asked = {}              # servo ID: position reads it was sent
+
+    def feed(self, data, now):
+        reply = self.inner.feed(data, now)
+        for i in range(len(data) - 4):
+            if data[i:i + 2] == b'\x55\x55' and data[i + 3] == 3 and data[i + 4] == 28:
+                self.asked[data[i + 2]] = self.asked.get(data[i + 2], 0) + 1
+        if len(reply) == 8 and reply[4] == 28:
+            self.replies += 1
+            if self.replies % self.n == 0:
+                self.lost += 1
+                return b''
+        return reply
+
+    def reset(self):
+        self.inner.reset()
+
+
+def test_a_lost_reply_delays_the_ease_but_never_starves_the_last_servos(tmp_path):
+    # One position reply in five is lost. The link used to start every settle round again at
+    # the first servo after a miss: on a loaded machine (replies late) the servos at the end
+    # of the bus were never read after the last move, and shutdown gave up with the link up
+    # ("no reply to SERVO_POS_READ"). A round now asks only the servos not yet seen to arrive.
+    lagging = _Lagging('lx16a', 0.4)
+    bus = _LossyBus(lagging, 5)
+    port = PtyPort(bus, str(tmp_path / 'tty_lossy'))
+    chans = CHANNELS['lx16a']
+    link = ServoLink(make_protocol('lx16a'), chans, [1500.0] * 16, [1e5] * 16,
+                     # Patient, as the test above: a loaded machine's late replies must not
+                     # add to the lost ones until three in a row take the link down.
+                     LinkConfig(port=port.path, reply_timeout_s=0.3, min_backoff_s=0.02,
+                                max_backoff_s=0.1))
+    try:
+        link.start()
+        assert wait_for(lambda: link.status().link_up)
+        link.submit([1700.0] * 16)
+        assert wait_for(lambda: at(lagging, chans, [1700.0] * 16, 'lx16a'))
+        link.submit([1500.0] * 16)
+        bus.asked.clear()
+        assert link.shutdown(release=True, timeout_s=10.0), link.status()
+        assert port.settle()
+        assert bus.lost >= 2                           # the bus did lose replies meanwhile
+        assert sorted(bus.asked) == chans               # every servo was read after the move
+        assert lagging.at_release == [1500.0] * 16      # and released where it arrived
+    finally:
+        link.stop()
+        port.close()
+
+
+def test_a_lost_reply_does_not_stop_the_read_back_round(rig):
+    # With read-back on, the round of 16 position reads goes on past a lost reply: every
+    # servo keeps being read (joint_states' positions), not only the first few.
+    emu, port, link, _path = rig('lx16a', readback=True, query_rate_hz=20.0,
+                                 reply_timeout_s=0.3)
+    assert wait_for(lambda: link.status().link_up)
+    port.device = bus = _LossyBus(emu, 5)   # 5: not a divisor of the round (16 reads)
+    link.submit([1600.0] * 16)
+    assert wait_for(lambda: bus.lost >= 4 and len(bus.asked) == 16
+                    and min(bus.asked.values()) >= 2, 15.0), (bus.lost, bus.asked)
+    assert wait_for(lambda: all(r == 1600.0 for r in link.status().readback_pulses), 10.0), \
+        link.status().readback_pulses
+    assert link.status().link_up
+
+
 def test_submit_is_safe_from_other_threads(rig):
     # Two threads hammering submit() hold the GIL: replies get a real controller's time.
     emu, _port, link, _path = rig('maestro', reply_timeout_s=0.3)
