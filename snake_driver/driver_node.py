@@ -19,7 +19,9 @@ Inputs: joint_commands (sensor_msgs/JointState, mapped by name). Outputs: joint_
 (sensor_msgs/JointState: the read-back positions where the protocol and the `readback`
 parameter allow, else what was sent), diagnostics (diagnostic_msgs/DiagnosticArray: link up
 or down, frame rate, bytes/s, errors, reconnects; on the absolute /diagnostics, as
-diagnostic_aggregator expects). All serial I/O happens on the link's own thread
+diagnostic_aggregator expects) and actuation/timing (std_msgs/Float64MultiArray, latched:
+[lead_s, frame_period_s] of snake_driver.actuation.ActuationTiming, from which gait_node
+sends its commands ahead by the lead). All serial I/O happens on the link's own thread
 (snake_driver.link); callbacks here only convert and hand over the newest targets.
 
 A lifecycle (managed) node: configure loads the calibration and opens the port (the
@@ -39,21 +41,23 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from snake_common.callback_guard import CallbackGuard
 from snake_common.diagnostics import diagnostic_array
 from snake_common.joints import joint_names
 from snake_common.node_support import FieldParameters, guard_lifecycle_transitions
 from snake_common.node_support import ParameterFlow, run_node
-from snake_driver.actuation import servo_chain
+from snake_driver.actuation import actuation_timing, servo_chain
 from snake_driver.calibration import check_fits_protocol, default_calibration_path
 from snake_driver.calibration import load_calibration
 from snake_driver.commands import RateMeter
 from snake_driver.link import LinkConfig
 from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import maestro_error_text, make_protocol
+from snake_driver.servos import profile as servo_profile
 from snake_gait.commands import CommandWatchdog, JointCommandRejected, parse_joint_targets
+from std_msgs.msg import Float64MultiArray
 
 
 class ConfigError(ValueError):
@@ -177,8 +181,9 @@ class DriverNode(LifecycleNode):
         self._mode = 'waiting'
         # The link and the stamped commands it follows (on its clock): one chain for the
         # robot and the simulation (snake_driver.actuation.servo_chain).
+        servo = None if settings.servo_class == 'none' else servo_profile(settings.servo_class)
         self._link, self._chain = servo_chain(self._protocol, self._cal, config,
-                                              settings.command_extrapolation_s)
+                                              settings.command_extrapolation_s, servo=servo)
         self._following = False
         self._stamp_warned = False
         s = self._link
@@ -197,6 +202,13 @@ class DriverNode(LifecycleNode):
                                              guard.wrap(self._on_command, 'joint_commands'),
                                              reliable)
         self._pub_states = self.create_publisher(JointState, 'joint_states', 10)
+        # Latched: a gait started later still learns how far ahead to send its commands.
+        self._pub_timing = self.create_publisher(
+            Float64MultiArray, 'actuation/timing',
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._pub_timing.publish(Float64MultiArray(
+            data=list(actuation_timing(self._link))))
         # Absolute, as diagnostic_aggregator expects (diagnostic_updater's topic).
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._link.start()
@@ -206,6 +218,7 @@ class DriverNode(LifecycleNode):
                                              guard.wrap(self._diagnostics, 'diagnostics'))
         self._entities = [(self.destroy_subscription, self._sub),
                           (self.destroy_publisher, self._pub_states),
+                          (self.destroy_publisher, self._pub_timing),
                           (self.destroy_publisher, self._pub_diag),
                           (self.destroy_timer, self._timer),
                           (self.destroy_timer, self._diag_timer)]

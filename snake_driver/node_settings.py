@@ -26,6 +26,7 @@ from snake_common.fields import field, validate
 from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_driver.calibration import SEED_CALIBRATION
 from snake_driver.protocols import PROTOCOLS
+from snake_driver.servos import PROFILES as SERVO_PROFILES
 
 # The packaged calibration used when calibration_file is empty, per protocol: the seed
 # robot's servos numbered as that controller numbers them (LSC-16 ports from 1; LX-16A
@@ -52,6 +53,11 @@ class DriverSettings:
         '', 'calibration YAML (channel, neutral, direction, scale, limits per joint)',
         note='empty = the packaged one for the protocol: config/calibration/'
         + ', '.join(f'{v} ({k})' for k, v in DEFAULT_CALIBRATIONS.items()), read_only=True)
+    servo_class: str = field(
+        'none', "the servos' class (docs/hardware.md): every frame adds its backlash "
+        'inverse, half its play plus half its deadband in the direction of motion',
+        choices=('none',) + tuple(SERVO_PROFILES), read_only=True,
+        note='none = no compensation')
     frame_rate_hz: float = field(50.0, 'frames sent per second at most (the line may carry '
                                  'fewer); each frame moves in one frame period', 'Hz', 0.5,
                                  1000.0, read_only=True)

@@ -307,6 +307,10 @@ class PhaseLearner:
     never makes the correction jump, and returning to a gait finds what was learned there.
     Learning pauses while |omega| is below MIN_OMEGA_RAD_S or omega or alpha are changing.
     The learned amplitude (the sum of the harmonics' amplitudes) is bounded by max_rad.
+
+    max_harmonic_hz: no harmonic at or above this frequency is learned or applied (it is
+    held for a slower gait): a correction above half the command path's frame rate reaches
+    the servos as an alias of itself (inf: no limit; reset_gains after a change).
     """
 
     OMEGA_BIN_RAD_S = 0.5
@@ -319,6 +323,7 @@ class PhaseLearner:
         self.mu = rate
         self.lag_s = lag_s
         self.max_rad = max_rad
+        self.max_harmonic_hz = math.inf
         # (direction, bin index) -> list of complex V_k
         self.bins: dict[tuple[int, int], list[complex]] = {}
         self.time_s = 0.0
@@ -331,6 +336,17 @@ class PhaseLearner:
         self._gain: list[complex] = []
         self._none = [0j] * harmonics
         self.dropped = 0        # learning updates refused as not finite
+
+    def reset_gains(self) -> None:
+        """Recompute the per-harmonic gains at the next learning tick (a setting changed)."""
+        self._gain_key = None
+
+    def harmonics_at(self, omega: float) -> int:
+        """Return how many harmonics (1 .. n) are below max_harmonic_hz at omega (rad/s)."""
+        if self.max_harmonic_hz == math.inf or omega == 0.0:
+            return len(self.k)
+        below = math.ceil(self.max_harmonic_hz * TWO_PI / abs(omega)) - 1
+        return max(0, min(len(self.k), below))
 
     def adopt(self, other: 'PhaseLearner') -> None:
         """Take over what another learner has learned (a change of settings, no jump)."""
@@ -381,6 +397,9 @@ class PhaseLearner:
             return 0.0, 0.0
         v_lo = v_lo or self._none
         v_hi = v_hi or self._none
+        n = self.harmonics_at(omega)
+        if n < len(self.k):
+            v_lo, v_hi = v_lo[:n], v_hi[:n]
         z1 = cmath.exp(1j * phase)
         z = z1
         u = du = mag = 0.0
@@ -400,9 +419,10 @@ class PhaseLearner:
             scale = self.max_rad / (a * mag)
             u *= scale
             du *= scale
-            for v in (v_lo, v_hi):
-                if v is not self._none:
-                    v[:] = [c * scale for c in v]
+            for key in (lo, hi):
+                v = bins.get(key)
+                if v is not None:
+                    v[:n] = [c * scale for c in v[:n]]
         return a * u, a * omega * du
 
     def _learn(self, sensors: Samples, omega: float, a: float, lo: tuple[int, int],
@@ -411,8 +431,10 @@ class PhaseLearner:
             self._gain_key = (omega, a)
             # -mu / (a P_k), P_k = i k omega e^(-i k omega tau)
             lag = self.lag_s
+            n = self.harmonics_at(omega)
+            # A harmonic the path cannot carry is not learned (its gain 0: held as it is).
             self._gain = [-self.mu / (a * 1j * k * omega * cmath.exp(-1j * k * omega * lag))
-                          for k in self.k]
+                          if k <= n else 0j for k in self.k]
         gain = self._gain
         now_ph = self._phase_total
         dc = self._dc
@@ -500,6 +522,12 @@ class FeedbackCorrection:
                                     params.feedback_lag_s,
                                     min(params.feedback_max_rad, params.joint_limit_rad))
         self._rate = 0.0
+
+    def set_actuation(self, frame_period_s: float) -> None:
+        """Learn no harmonic at or above half the command path's frame rate (period s)."""
+        self.learner.max_harmonic_hz = 0.5 / frame_period_s if frame_period_s > 0.0 \
+            else math.inf
+        self.learner.reset_gains()
 
     def adopt(self, other: object) -> None:
         """Keep what the previous feedback correction learned."""

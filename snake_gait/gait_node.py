@@ -16,8 +16,11 @@
 gait_node: publishes joint targets for every joint at a fixed rate on the node clock.
 
 Inputs: gait/command (sensor_msgs/JointState, named omega/alpha/gamma), cmd_vel
-(geometry_msgs/Twist), head/imu (sensor_msgs/Imu, for the feedback correction) and every
-gait setting as a parameter. Outputs: joint_commands and gait/state (sensor_msgs/JointState);
+(geometry_msgs/Twist), head/imu (sensor_msgs/Imu, for the feedback correction),
+actuation/timing (std_msgs/Float64MultiArray [lead_s, frame_period_s], latched:
+what driver_node, or sim_node's simulated board, reports of its command path; then
+joint_commands are stamped and computed that far ahead, docs/gait.md) and every gait setting
+as a parameter. Outputs: joint_commands and gait/state (sensor_msgs/JointState);
 for ros2_control, optionally (off by default) std_msgs/Float64MultiArray on
 forward_command_topic (positions) and forward_velocity_topic (velocities) and
 trajectory_msgs/JointTrajectory on trajectory_topic, in the joint order of controller_joints
@@ -36,7 +39,8 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile
+from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 from snake_common.callback_guard import CallbackGuard
@@ -106,6 +110,12 @@ class GaitNode(Node):
                                  reliable)
         self.create_subscription(Imu, 'head/imu', guard.wrap(self._on_imu, 'head/imu'),
                                  qos_profile_sensor_data)
+        # Latched: the driver publishes it once, whenever it (re)starts its link.
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(Float64MultiArray, 'actuation/timing',
+                                 guard.wrap(self._on_actuation_timing, 'actuation/timing'),
+                                 latched)
         self._tick_guarded = guard.wrap(self._tick, 'tick')
         self._timer = self.create_timer(1.0 / self._settings.rate_hz, self._tick_guarded)
         self._init_ros2_control()
@@ -177,6 +187,9 @@ class GaitNode(Node):
     def _on_cmd_vel(self, msg):
         self._log(self._loop.cmd_vel(msg.linear.x, msg.angular.z, self._now_s()))
 
+    def _on_actuation_timing(self, msg):
+        self._log(self._loop.actuation_timing(list(msg.data)))
+
     def _on_imu(self, msg):
         self._log(self._loop.imu(*imu_reading(msg), self._now_s()))
 
@@ -194,7 +207,9 @@ class GaitNode(Node):
 
         # snake_gait.messages builds both, for this node and for snake-sim's bags. Checked at
         # the boundary: a non-finite value is never published (one line says so).
-        msg = joint_commands(self._types, now.nanoseconds, out)
+        # For the time the output is for: the tick, or the command path's lead ahead of it.
+        msg = joint_commands(self._types,
+                             now.nanoseconds + int(round(self._loop.command_lead_s * 1e9)), out)
         state = gait_state(self._types, now.nanoseconds, out)
         if self._outputs.finite('joint_commands', msg.name, msg.position, msg.velocity):
             self._pub_cmd.publish(msg)

@@ -407,6 +407,8 @@ class GaitGenerator:
         else:
             self._live = dict(self._target)
         self._events: Events = []
+        # What the command path reported (set_actuation): its frame period, s.
+        self._actuation: float | None = None
         # [shape, weight] pairs, oldest first: the waveforms being blended
         self._mix: list[list[typing.Any]] = [[self._new_shape(params), 1.0]]
         self._last_pos: np.ndarray | None = None
@@ -624,10 +626,25 @@ class GaitGenerator:
         """Return the gyro bias estimated standing still, rad/s, or None."""
         return self._bias.value
 
+    def set_actuation(self, frame_period_s: float) -> None:
+        """
+        Take the command path's frame period (s): what its frames can carry.
+
+        The feedback correction learns no harmonic above half the frame rate
+        (FeedbackCorrection.set_actuation); kept for every later shape.
+        """
+        self._actuation = float(frame_period_s)
+        for shape, _w in self._mix:
+            if hasattr(shape.corr, 'set_actuation'):
+                shape.corr.set_actuation(self._actuation)
+
     def _new_shape(self, params: GaitParams, previous: _Shape | None = None) -> _Shape:
         shape = _Shape(params)
         if previous is not None and hasattr(shape.corr, 'adopt'):
             shape.corr.adopt(previous.corr)
+        actuation = getattr(self, '_actuation', None)
+        if actuation is not None and hasattr(shape.corr, 'set_actuation'):
+            shape.corr.set_actuation(actuation)
         note = shape.note
         if note and (previous is None or previous.note != note):
             self._events.append(('info', note))

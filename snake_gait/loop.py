@@ -37,6 +37,11 @@ from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.params import GaitParams
 
 IMU_QUEUE_MAX = 256         # head/imu samples kept between two ticks (the oldest are dropped)
+# A command's delivery from gait_node to driver_node (DDS on one machine: a few ms), allowed
+# on top of the path's lead and a tick in how far ahead the commands are sent.
+COMMAND_DELIVERY_S = 0.005
+# The longest lead (and frame period) a command path may report, s.
+MAX_LEAD_S = 0.5
 IMU_WARN_PERIOD_S = 2.0     # one head/imu warning per kind of problem in this long
 COMMAND_WARN_PERIOD_S = 2.0  # one gait/command or cmd_vel warning per topic and kind
 EVENT_WARN_PERIOD_S = 5.0   # a repeated gait warning or flag at most once in this long
@@ -116,6 +121,9 @@ class GaitLoop:
         self._logged: dict[str, float] = {}
         self._last_tick_ns: int | None = None
         self._gains = self._cmd_vel_gains(params, settings)
+        self._lead_s = 0.0
+        self._timing: tuple[float, float] | None = None
+        self.command_lead_s = 0.0
 
     @property
     def params(self) -> GaitParams:
@@ -139,6 +147,52 @@ class GaitLoop:
             self.watchdog.timeout_s = settings.command_timeout_s
         self.settings = settings
         self._gains = self._cmd_vel_gains(self.params, settings)
+        self._set_lead()
+
+    def set_actuation_timing(self, lead_s: float, frame_period_s: float) -> None:
+        """
+        Take what the command path reports (snake_driver.actuation.ActuationTiming).
+
+        A frame acts lead_s after the driver sends it: from now on every tick's output is
+        the gait's state command_lead_s ahead (lead_s, a tick, COMMAND_DELIVERY_S), for the
+        stamp tick time + command_lead_s, so that the chain finds a command on either side
+        of each frame's time of effect and interpolates instead of extrapolating. The IMU
+        samples are aged from that stamp, so the learning still demodulates each one at the
+        gait's phase when it was taken. frame_period_s goes to the feedback correction
+        (GaitGenerator.set_actuation).
+        """
+        self._lead_s = max(0.0, float(lead_s))
+        self._set_lead()
+        if hasattr(self.gen, 'set_actuation'):
+            self.gen.set_actuation(frame_period_s)
+
+    def actuation_timing(self, values: typing.Sequence[float]) -> list[LogLine]:
+        """
+        actuation/timing arrived: [lead_s, frame_period_s] (the command path's report).
+
+        Applied (set_actuation_timing) and said in one line when it changes; a report that
+        is not two numbers, a lead outside 0 .. MAX_LEAD_S or a period outside (0,
+        MAX_LEAD_S] is refused with a warning.
+        """
+        try:
+            lead, period = (float(v) for v in values)
+        except (TypeError, ValueError):
+            return [LogLine('warning', 'actuation/timing ignored: expected [lead_s, '
+                            f'frame_period_s], got {list(values)!r}')]
+        if not (0.0 <= lead <= MAX_LEAD_S and 0.0 < period <= MAX_LEAD_S):
+            return [LogLine('warning', f'actuation/timing ignored: lead {lead!r} s, frame '
+                            f'period {period!r} s (0 .. {MAX_LEAD_S:g} s)')]
+        if (lead, period) == self._timing:
+            return []
+        self._timing = (lead, period)
+        self.set_actuation_timing(lead, period)
+        return [LogLine('info', f'command path: frames act {lead * 1000.0:.1f} ms after they '
+                        f'are sent, {1.0 / period:.1f} frames/s: joint_commands are sent '
+                        f'{self.command_lead_s * 1000.0:.1f} ms ahead')]
+
+    def _set_lead(self) -> None:
+        self.command_lead_s = (self._lead_s + 1.0 / self.settings.rate_hz + COMMAND_DELIVERY_S
+                               if self._lead_s > 0.0 else 0.0)
 
     @staticmethod
     def _cmd_vel_gains(params: GaitParams,
@@ -213,7 +267,8 @@ class GaitLoop:
         Advance the gait by dt s at now_s: the watchdog, then the queued IMU samples.
 
         sensors: given instead of the queue (an exact head yaw, no IMU), or None: every
-        sample queued since the last tick, oldest first, aged to now_s.
+        sample queued since the last tick, oldest first, aged to the time the output is for
+        (now_s + command_lead_s).
         """
         log: list[LogLine] = []
         stopped = self.watchdog.expired(now_s)
@@ -223,7 +278,9 @@ class GaitLoop:
             self.gen.command(omega=0.0)
         if sensors is None:
             queue, self._imu_queue = self._imu_queue, []
-            sensors = tuple(HeadSensors(yaw, rate, max(0.0, now_s - t))
+            # Aged from the time the output is for: the stamp, command_lead_s ahead.
+            t_for = now_s + self.command_lead_s
+            sensors = tuple(HeadSensors(yaw, rate, max(0.0, t_for - t))
                             for t, yaw, rate in queue) or None
         out = self.gen.step(dt, sensors)
         for level, text in out.events:

@@ -37,7 +37,8 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile
+from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 
@@ -54,6 +55,7 @@ from snake_sim.physics.actuation import make_actuation
 from snake_sim.physics.params import SimNodeSettings, SimParams
 from snake_sim.physics.sensors import advance, ImuModel
 from snake_sim.physics.sim import SnakeSim
+from std_msgs.msg import Float64MultiArray
 
 try:  # tf2_msgs is a ROS package, not on PyPI: TF is skipped (with a warning) without it
     from tf2_msgs.msg import TFMessage
@@ -104,7 +106,8 @@ class SimNode(Node):
         self._follower = make_actuation(g('actuation').value, self._names, self._extrapolation,
                                         phase_s=g('actuation_phase_s').value,
                                         baud=g('actuation_baud').value,
-                                        step_s=self.sim_params.dt_s)
+                                        step_s=self.sim_params.dt_s,
+                                        servo_class=g('actuation_servo_class').value)
         self._imu = ImuModel(self.sim_params)
         self._index = {n: i for i, n in enumerate(self._names)}
         self._types = rclpy_types()
@@ -145,6 +148,14 @@ class SimNode(Node):
         self._pub_clock = self.create_publisher(ClockMsg, '/clock', QoSProfile(depth=10))
         # Absolute, as diagnostic_aggregator expects (diagnostic_updater's topic).
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', reliable)
+        timing = getattr(self._follower, 'timing', None)
+        if timing is not None:
+            # A simulated board reports its command path as driver_node does (latched).
+            self._pub_timing = self.create_publisher(
+                Float64MultiArray, 'actuation/timing',
+                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            self._pub_timing.publish(Float64MultiArray(data=list(timing)))
         self._pub_tf = None
         if TransformBroadcaster is not None:
             self._pub_tf = TransformBroadcaster(self, qos=QoSProfile(depth=100))
@@ -278,7 +289,8 @@ class SimNode(Node):
             # anew), followed from its first time, not restarted at every copy.
             t_cmd = last[2]
         self._last_cmd = (cmd.keys, pos, t_cmd)
-        self._follower.command(t_cmd, pos, vel, cmd.keys)
+        # It arrives now: ahead of its stamp when the gait sends by the board's lead.
+        self._follower.command(t_cmd, pos, vel, cmd.keys, now_s=self.sim.time_s)
         self._cmd_arrival = self._now_s()
         self._received += 1
         if self._holding:

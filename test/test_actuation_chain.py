@@ -18,7 +18,10 @@ The actuation chain on all four protocols: the frames for known stamped commands
 The driver's link and chain run on a manual clock against the board models (line time at
 the baud rate, the board's interpolation and pulse period): the board's output follows a
 stamped ramp with no lag at any frame phase, stays inside the calibration, and the
-simulation's command path writes the very bytes the driver's does.
+simulation's command path writes the very bytes the driver's does. Commands sent ahead by
+the path's lead (as gait_node sends them once the driver reports it) reach the board at the
+learned correction's harmonics; the servo class's backlash inverse puts the servo model's
+output where it was asked to be.
 """
 
 import math
@@ -28,13 +31,16 @@ import sys
 import numpy as np
 import pytest
 from snake_common.joints import joint_names
-from snake_driver.actuation import ActuationChain, servo_chain
+from snake_driver.actuation import actuation_timing, ActuationChain, PLAY_SPEED_RAD_S
+from snake_driver.actuation import servo_chain
 from snake_driver.boards import PULSE_PERIOD_S, SimulatedBoard
 from snake_driver.calibration import default_calibration_path, load_calibration
 from snake_driver.link import LinkConfig
 from snake_driver.node_settings import DEFAULT_CALIBRATIONS, DriverSettings
 from snake_driver.protocols import make_protocol
+from snake_driver.servos import profile
 from snake_sim.physics.actuation import BoardActuation, SimulatedLine
+from snake_sim.physics.servo_model import ServoBank
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent / 'faults'))
 import wire  # noqa: E402
@@ -50,7 +56,7 @@ def calibration(protocol):
 class Rig:
     """The driver's link and chain (servo_chain, driver_node's defaults) on a manual clock."""
 
-    def __init__(self, protocol, phase_s=0.0):
+    def __init__(self, protocol, phase_s=0.0, servo=None):
         self.t = phase_s
         self.cal = calibration(protocol)
         self.board = SimulatedBoard(protocol, self.cal, baud=BAUDS[protocol])
@@ -64,7 +70,7 @@ class Rig:
         self.link, self.chain = servo_chain(make_protocol(protocol), self.cal, config,
                                             d.command_extrapolation_s,
                                             serial_factory=lambda **_kw: self.line,
-                                            clock=lambda: self.t)
+                                            clock=lambda: self.t, servo=servo)
         self.line.instant = True
         assert self.link.connect_now()
         self.line.instant = False
@@ -134,25 +140,32 @@ def test_frames_stay_inside_the_calibration_and_on_the_grid(protocol):
     assert at_limit > 0
 
 
-@pytest.mark.parametrize('protocol', ['ssc32', 'lx16a'])
-def test_the_simulation_writes_the_bytes_the_driver_writes(protocol):
+@pytest.mark.parametrize('protocol, servo, ahead', [('ssc32', None, False),
+                                                    ('lx16a', None, False),
+                                                    ('ssc32', 'hs422', True),
+                                                    ('lsc', 'hs422', True)])
+def test_the_simulation_writes_the_bytes_the_driver_writes(protocol, servo, ahead):
     # sim_node's and the pipeline's command path (BoardActuation with driver_node's
-    # defaults) and the driver's (servo_chain as driver_node builds it), same commands.
-    rig = Rig(protocol)
-    sim = BoardActuation(protocol, rig.cal, baud=BAUDS[protocol])
+    # defaults) and the driver's (servo_chain as driver_node builds it), same commands;
+    # with a servo class (its backlash inverse) and commands sent ahead by the lead too.
+    prof = None if servo is None else profile(servo)
+    rig = Rig(protocol, servo=prof)
+    sim = BoardActuation(protocol, rig.cal, baud=BAUDS[protocol], servo=prof)
+    assert sim.timing == actuation_timing(rig.link)
+    lead = sim.timing.lead_s + 0.02 if ahead else 0.0
     sent = []
     write = sim.line.write
     sim.line.write = lambda data: sent.append((sim._t, bytes(data))) or write(data)
     for k in range(1, 80):
         t = 0.02 * k
-        pos = np.full(16, 0.4 * math.sin(2.0 * t))
-        vel = np.full(16, 0.8 * math.cos(2.0 * t))
+        pos = np.full(16, 0.4 * math.sin(2.0 * (t + lead)))
+        vel = np.full(16, 0.8 * math.cos(2.0 * (t + lead)))
         rig.run_to(t)
-        rig.chain.command(t, pos, vel)
-        sim.command(t, pos, vel)
+        rig.chain.command(t + lead, pos, vel)
+        sim.command(t + lead, pos, vel, now_s=t)
     rig.run_to(1.7)
     sim.advance(1.7)
-    assert len(rig.written) > 50
+    assert len(rig.written) > 1.5 / rig.link.frame_period_s
     assert [d for _t, d in sent] == [d for _t, d in rig.written]
     assert [t for t, _d in sent] == pytest.approx([t for t, _d in rig.written], abs=1e-5)
 
@@ -167,3 +180,106 @@ def test_the_chain_holds_a_command_past_its_window():
     chain.command(1.02, [0.12], [1.2], index=[0])
     per_joint = chain.targets(np.array([1.04, 1.04]))[0]
     assert per_joint[0] == pytest.approx(0.12 + 1.2 * 0.02)
+
+
+def _board_gain(protocol, freq_hz, ahead):
+    # The complex gain from the commanded waveform to the board's output at freq_hz, every
+    # joint on 0.05 rad at freq_hz, commanded at 50 Hz with stamps and velocities: for the
+    # tick (ahead False) or the path's lead plus a tick ahead (as gait_node does once the
+    # driver reports its timing).
+    rig = Rig(protocol)
+    w = 2.0 * math.pi * freq_hz
+    lead = rig.link.lead_s[0] + 0.02 if ahead else 0.0
+    got = []
+    for k in range(1, 200):
+        t_tick = 0.02 * k
+        rig.run_to(t_tick)
+        t = t_tick + lead
+        rig.chain.command(t, np.full(16, 0.05 * math.sin(w * t)),
+                          np.full(16, 0.05 * w * math.cos(w * t)))
+        if t_tick > 1.0:
+            for dt in np.arange(0.0, 0.02, 0.002):
+                rig.run_to(t_tick + dt)
+                got.append((t_tick + dt, rig.board.joint_targets(t_tick + dt)[0]))
+    t, y = np.asarray(got).T
+    return complex(2.0 * np.mean(y * np.exp(-1j * w * t))) / (-0.05j)
+
+
+@pytest.mark.parametrize('protocol, freq_hz', [('ssc32', 5.0), ('maestro', 5.0),
+                                               ('lsc', 3.0), ('lx16a', 5.0)])
+def test_commands_sent_ahead_reach_the_board_at_the_learned_harmonics(protocol, freq_hz):
+    # The feedback correction's higher harmonics (5 Hz: the eighth of the thesis gait; 3 Hz
+    # on the LSC's 17 frames/s) through the frames. Sent ahead and interpolated they arrive
+    # as commanded, less what the board's own interpolation and pulses take; extrapolated
+    # by velocity and curvature over the lead, a long lead inflates them (1.4x on an SSC-32
+    # at 115200 baud, 3.4x on an LSC board at 9600 and 3.7x with 145 deg of phase at 5 Hz),
+    # where the learning goes unstable.
+    ahead = _board_gain(protocol, freq_hz, True)
+    assert 0.85 < abs(ahead) < 1.05
+    assert abs(math.degrees(np.angle(ahead))) < 15.0
+    if protocol in ('ssc32', 'lsc'):
+        assert abs(_board_gain(protocol, freq_hz, False)) > 1.3
+
+
+def test_the_servo_class_sets_the_backlash_inverse_and_the_path_reports_its_timing():
+    cal = calibration('ssc32')
+    config = LinkConfig(port='test', baud=115200)
+    link, chain = servo_chain(make_protocol('ssc32'), cal, config, 0.05,
+                              servo=profile('hs422'))
+    # Half the HS-422's 1 deg play plus half its 8 us (0.8 deg) deadband.
+    assert chain.play_rad == pytest.approx(np.full(16, math.radians(0.9)))
+    assert actuation_timing(link) == (pytest.approx(max(link.lead_s)), pytest.approx(0.02))
+    _link, plain = servo_chain(make_protocol('ssc32'), cal, config, 0.05)
+    assert not plain.play_rad.any()
+    # Moving up the pulse is the angle's plus the offset, moving down less it, still none.
+    for v, sign in ((1.0, 1.0), (-1.0, -1.0), (0.0, 0.0)):
+        chain.command(0.0, np.full(16, 0.2), np.full(16, v))
+        plain.command(0.0, np.full(16, 0.2), np.full(16, v))
+        offset = np.subtract(chain.pulses_at(0.0), plain.pulses_at(0.0))
+        assert offset == pytest.approx(np.full(16, sign * math.radians(0.9) * 572.958),
+                                       abs=1e-3)
+    chain.command(0.0, np.full(16, 0.2), np.full(16, 0.5 * PLAY_SPEED_RAD_S))
+    half = np.subtract(chain.pulses_at(0.0), plain.pulses_at(0.0))
+    assert half == pytest.approx(np.full(16, 0.5 * math.radians(0.9) * 572.958), abs=1e-3)
+
+
+def test_the_simulated_board_compensates_only_the_class_it_is_told():
+    # As driver_node: no servo_class, no compensation (the simulated servos' own profile
+    # does not switch it on); actuation_servo_class names the class, as servo_class does.
+    from snake_sim.physics.actuation import make_actuation
+    assert not make_actuation('ssc32', NAMES, 0.05).chain.play_rad.any()
+    act = make_actuation('ssc32', NAMES, 0.05, servo_class='hs422')
+    assert act.chain.play_rad == pytest.approx(np.full(16, math.radians(0.9)))
+    assert act.timing.frame_period_s == pytest.approx(0.02)
+
+
+@pytest.mark.parametrize('name', ['hs422', 'lx16a', 'hs5645mg'])
+def test_the_backlash_inverse_brings_the_servo_model_to_its_turning_points(name):
+    # One servo of the class (snake_sim.physics.servo_model, its joint following its
+    # output) on the thesis gait's 0.625 Hz, 20 deg: without the inverse each turning point
+    # falls short by half the play plus half the deadband (the motor stops that short of
+    # the target, then crosses the play before the joint turns); with it, within 0.15 deg.
+    prof = profile(name)
+    amp, w, dt = math.radians(20.0), 2.0 * math.pi * 0.625, 1e-3
+    short = {}
+    for comp in (False, True):
+        chain = ActuationChain(1, 0.05, [lambda a: a], curvature=True,
+                               play_rad=0.0 if not comp else
+                               0.5 * (prof.backlash_rad + prof.deadband_rad))
+        bank = ServoBank(prof, 1)
+        bank.reset([0.0])
+        out, vel, peaks = 0.0, 0.0, []
+        for i in range(int(4.0 / dt)):
+            t = i * dt
+            if i % 20 == 0:
+                chain.command(t, [amp * math.sin(w * t)], [amp * w * math.cos(w * t)])
+            pos, v, _f = bank.command(chain.pulses_at(t), [out], [vel], dt)
+            out, vel = float(pos[0]), float(v[0])
+            if t > 1.6:
+                peaks.append(out)
+        short[comp] = math.degrees(amp - max(peaks)), math.degrees(amp + min(peaks))
+    expected = math.degrees(0.5 * (prof.backlash_rad + prof.deadband_rad))
+    for s in short[False]:
+        assert s == pytest.approx(expected, abs=0.2)
+    for s in short[True]:
+        assert abs(s) < 0.15

@@ -32,8 +32,10 @@ import pytest
 rclpy = pytest.importorskip('rclpy')  # skip cleanly where rclpy is not installed
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402, I100
 from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from snake_driver.driver_node import ConfigError, DriverNode  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 US_PER_RAD = 572.958
@@ -238,3 +240,17 @@ def test_live_parameters_are_checked(ros, ssc32):
     assert not ro.successful                  # read-only: needs a restart
     assert node.set_parameters([Parameter('command_timeout_s', value=2.0)])[0].successful
     assert node._watchdog.timeout_s == 2.0
+
+
+def test_the_driver_reports_its_command_path_for_the_gait(ros, ssc32):
+    # Latched on actuation/timing: a gait started later still learns that an SSC-32 frame
+    # at 115200 baud acts 41 ms after it is sent, 50 frames/s (snake_driver.link).
+    _emu, port = ssc32
+    make_node(ros, port.path, servo_class='hs422')
+    ros.spin_for(0.3)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got = ros.listen(Float64MultiArray, 'actuation/timing', latched)
+    assert ros.spin_until(lambda: got, 3.0)
+    lead, period = got[-1].data
+    assert lead == pytest.approx(0.0406, abs=0.001) and period == pytest.approx(0.02)

@@ -12,11 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""gait_node's loop without ROS: the dt rule, the watchdog, the IMU queue, the throttling."""
+"""
+gait_node's loop without ROS: the dt rule, the watchdog, the IMU queue, the throttling.
+
+And the command path's report (actuation/timing): how far ahead the commands go.
+"""
 
 import pytest
 
-from snake_gait.loop import EVENT_WARN_PERIOD_S, GaitLoop, IMU_QUEUE_MAX
+from snake_gait.loop import COMMAND_DELIVERY_S, EVENT_WARN_PERIOD_S, GaitLoop
+from snake_gait.loop import IMU_QUEUE_MAX
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.params import GaitParams
 
@@ -101,3 +106,46 @@ def test_cmd_vel_gains_follow_the_settings():
     loop.set_settings(GaitNodeSettings(cmd_vel_omega_gain=20.0, cmd_vel_gamma_gain=0.5))
     loop.cmd_vel(0.1, 0.2, 1.1)
     assert loop.gen.targets['omega'] == pytest.approx(2.0)
+
+
+def test_a_reported_command_path_sends_the_commands_ahead_and_ages_the_imu_from_there():
+    # driver_node reports its frames act 40 ms after they are sent, 50 frames/s: the
+    # gait's outputs are for 40 ms + a tick + the delivery allowance later, and an IMU
+    # sample is as old as it is against that time.
+    loop, rec = make(rate_hz=50.0)
+    log = loop.actuation_timing([0.04, 0.02])
+    assert loop.command_lead_s == pytest.approx(0.04 + 0.02 + COMMAND_DELIVERY_S)
+    assert len(log) == 1 and 'sent 65.0 ms ahead' in log[0].text
+    assert loop.actuation_timing([0.04, 0.02]) == []      # said once per change
+    loop.imu(1, 0, None, 0.3, 1.005)
+    loop.tick(1_010_000_000)
+    (sample,) = rec.steps[-1][1]
+    assert sample.age_s == pytest.approx(0.01 + loop.command_lead_s)   # stamped 1.0 s
+    learner = rec.gen._mix[-1][0].corr.learner
+    assert learner.max_harmonic_hz == pytest.approx(25.0)
+    assert learner.lag_s == GaitParams().feedback_lag_s
+    # A faster tick shortens the lead by what the tick was.
+    loop.set_settings(GaitNodeSettings(rate_hz=100.0))
+    assert loop.command_lead_s == pytest.approx(0.04 + 0.01 + COMMAND_DELIVERY_S)
+    # A new shape (a feedback setting changed) keeps the path's limit.
+    loop.actuation_timing([0.12, 0.057])
+    loop.set_params(loop.params.replace(feedback_learning_rate=0.3))
+    assert rec.gen._mix[-1][0].corr.learner.max_harmonic_hz == pytest.approx(0.5 / 0.057)
+
+
+@pytest.mark.parametrize('values', [[0.04], [0.04, 'x'], [0.04, 0.02, 0.02], [-0.01, 0.02],
+                                    [0.04, 0.0], [0.9, 0.02], [float('inf'), 0.02],
+                                    [0.04, float('nan')]])
+def test_a_bad_command_path_report_is_refused_and_changes_nothing(values):
+    loop, _rec = make()
+    log = loop.actuation_timing(values)
+    assert len(log) == 1 and log[0].level == 'warning' and 'actuation/timing' in log[0].text
+    assert loop.command_lead_s == 0.0
+
+
+def test_without_a_report_the_commands_are_for_the_tick():
+    loop, rec = make()
+    loop.imu(1, 0, None, 0.3, 1.005)
+    loop.tick(1_010_000_000)
+    assert loop.command_lead_s == 0.0
+    assert rec.steps[-1][1][0].age_s == pytest.approx(0.01)

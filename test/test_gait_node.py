@@ -24,11 +24,13 @@ import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.clock import ClockType
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from snake_common.joints import joint_names
 from snake_gait.gait_node import GaitNode, STATE_NAMES
+from std_msgs.msg import Float64MultiArray
 
 
 def make_node(ros, **overrides):
@@ -235,3 +237,26 @@ def test_wrong_type_in_parameter_file_exits_1_naming_it(tmp_path):
         env=dict(os.environ), capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1
     assert 'omega' in proc.stdout + proc.stderr
+
+
+def test_a_command_path_report_sends_the_commands_ahead(ros):
+    # driver_node's report on actuation/timing (latched): frames act 40 ms after they are
+    # sent, 50 frames/s. From then on joint_commands are stamped 40 ms + a tick + 5 ms after
+    # the tick that computed them (gait/state keeps the tick's stamp).
+    make_node(ros, rate_hz=50.0)
+    cmds = ros.listen(JointState, 'joint_commands')
+    states = ros.listen(JointState, 'gait/state')
+    assert ros.spin_until(lambda: len(cmds) >= 2 and len(states) >= 2, 5.0)
+
+    def stamp(m):
+        return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+    assert stamp(cmds[-1]) - stamp(states[-1]) in (0, -20_000_000, 20_000_000)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    pub = ros.publisher(Float64MultiArray, 'actuation/timing', latched)
+    pub.publish(Float64MultiArray(data=[0.04, 0.02]))
+
+    def ahead():
+        by_stamp = {stamp(m) for m in states[-5:]}
+        return any(stamp(c) - 65_000_000 in by_stamp for c in cmds[-5:])
+    assert ros.spin_until(ahead, 5.0)

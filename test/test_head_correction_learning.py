@@ -136,6 +136,28 @@ def test_learning_stays_stable_with_delay_and_a_wrong_lag_model(delay_s, lag_s):
     assert residual(t, r, 50.0) <= residual(t, r, 30.0) * 1.2 + 1e-3     # not growing
 
 
+def test_a_harmonic_above_half_the_frame_rate_is_neither_learned_nor_applied():
+    # A command path of 4 frames/s (2 Hz at most) at the gait's 0.625 Hz: harmonics 1 to 3
+    # are learned, the robot's fifth (needed_rate) is not, and none of it reaches joint 1.
+    gen = GaitGenerator(robot7())
+    gen.set_actuation(0.25)
+    learner = gen._mix[-1][0].corr.learner
+    assert learner.harmonics_at(OMEGA) == 3
+    t, r, gen, _ = run_plant(robot7(), 20.0, gen=gen)
+    coeffs = [c for key, v in learner.bins.items() for c in v[3:]]
+    assert coeffs and all(c == 0j for c in coeffs)
+    assert any(abs(v[2]) > 0.01 for v in learner.bins.values())   # the third is learned
+    # What the plant is left with at the fifth harmonic is what it needs there.
+    sel = t >= 12.0
+    w5 = np.exp(-5j * OMEGA * t[sel])
+    fifth = abs(2.0 * np.mean(r[sel] * w5))
+    need5 = 5 * 0.02 * OMEGA * robot7().winding_angle
+    assert fifth == pytest.approx(need5, rel=0.2)
+    # On a path that carries it, the same learner cancels it.
+    gen.set_actuation(0.02)
+    assert learner.harmonics_at(OMEGA) == len(learner.k)
+
+
 def test_a_constant_gyro_bias_changes_nothing_learned():
     results = {}
     for bias in (0.0, 0.3):

@@ -103,7 +103,7 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 metrics_fn=None, pipeline=False,
                 command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None,
                 actuation='ideal', actuation_phase_s=0.0, actuation_baud=0,
-                record_topics=False):
+                actuation_servo_class='none', record_topics=False):
     """
     Run the gait on the simulated snake for duration_s seconds of sim time.
 
@@ -126,8 +126,9 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     command_rate_hz then defaults to 50 Hz and the gait ticks at exact multiples of its
     period (first at one period, as gait_node's timer); command_extrapolation_s: how long the
     servos follow a command's velocity (sim_node's parameter); actuation, actuation_phase_s,
-    actuation_baud: the command path (sim_node's parameters: 'ideal', or a board through the
-    driver's chain and link, its frames at actuation_phase_s). record_topics: keep what
+    actuation_baud, actuation_servo_class: the command path (sim_node's parameters: 'ideal',
+    or a board through the driver's chain and link, its frames at actuation_phase_s, the
+    servo class its chain compensates). record_topics: keep what
     gait_node and sim_node would publish, at their rates (result.topics, for a rosbag2).
     Raises ValueError for bad arguments.
     """
@@ -164,8 +165,13 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
         if pipeline:
             follower = make_actuation(actuation, sim.joint_names, command_extrapolation_s,
                                       phase_s=actuation_phase_s, baud=actuation_baud,
-                                      step_s=sp.dt_s)
+                                      step_s=sp.dt_s, servo_class=actuation_servo_class)
             tick = _PipelineTick(sim, gen, gait_params, cmd_rate, follower)
+            timing = getattr(follower, 'timing', None)
+            if timing is not None:
+                # What driver_node (or sim_node's board) publishes on actuation/timing and
+                # gait_node takes (snake_gait.loop.GaitLoop.set_actuation_timing).
+                tick.loop.set_actuation_timing(*timing)
         topics = None
         if record_topics:
             from snake_sim.evaluation.topics import TopicLog
@@ -264,8 +270,10 @@ class _PipelineTick:
         if self.ticked:
             self.last_tick_s = t_tick
             out = self.loop.tick(t_ns).output
-            # The command is for the tick's time, which lies between physics steps.
-            self.follower.command(t_tick, out.positions, out.velocities)
+            # The command is for the tick's time (which lies between physics steps), or
+            # command_lead_s after it when the path reported its lead; it arrives at the tick.
+            self.follower.command(t_tick + self.loop.command_lead_s, out.positions,
+                                  out.velocities, now_s=t_tick)
             self.k += 1
         if self.follower.active:
             pos, vel = self.follower.targets(sim.time_s)

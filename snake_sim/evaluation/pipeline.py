@@ -283,8 +283,12 @@ def run_nodes(run, out_dir, *, domain_id, python=None, env=None, timeout_s=None)
                              logs['sim_node'], env)
         procs = [('sim_node', sim)]
         if run.wire:
+            # The driver compensates the servo class the in-process path's chain would
+            # (actuation_servo_class), so that the two paths run the same chain.
             drv = {'port': tty, 'protocol': run.wire, 'autostart': True,
-                   'command_timeout_s': 0.0}
+                   'command_timeout_s': 0.0,
+                   'servo_class': dict(run.sim_overrides).get('actuation_servo_class',
+                                                              'none')}
             if run.wire_baud:
                 drv['baud'] = int(run.wire_baud)
             drv_files = [config_path('snake.yaml'),
@@ -332,8 +336,8 @@ def run_in_process(run):
     sp = run.sim_params()
     node = dict(run.sim_overrides)
     extrapolation = node.get('command_extrapolation_s', 0.05)
-    actuation = {k: node[k] for k in ('actuation', 'actuation_phase_s', 'actuation_baud')
-                 if k in node}
+    actuation = {k: node[k] for k in ('actuation', 'actuation_phase_s', 'actuation_baud',
+                                      'actuation_servo_class') if k in node}
 
     def metrics(series, frames, frame_times):
         return metrics_after_warmup(series, run.warmup_s, sp.body_length_m,

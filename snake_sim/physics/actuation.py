@@ -37,11 +37,13 @@ import typing
 
 import numpy as np
 import numpy.typing as npt
-from snake_driver.actuation import ActuationChain, servo_chain
+from snake_driver.actuation import actuation_timing, ActuationChain, ActuationTiming
+from snake_driver.actuation import servo_chain
 from snake_driver.boards import PULSE_PERIOD_S, SimulatedBoard
 from snake_driver.calibration import Calibration
 from snake_driver.link import LinkConfig
 from snake_driver.protocols import make_protocol
+from snake_driver.servos import ServoProfile
 from snake_sim.physics.params import ACTUATIONS
 
 Vec = npt.NDArray[np.float64]
@@ -109,14 +111,17 @@ class BoardActuation:
     calibration); baud: 0 = the protocol's default; frame_rate_hz, extrapolation_s (the
     chain's window past the lead), query_rate_hz, readback: driver_node's parameters (None:
     its defaults); phase_s: when the link connects (and so the phase of its frames against
-    the gait's ticks), sim time; step_s: the physics step. The same interface as
-    ActuationChain: command(), targets(), hold(), active.
+    the gait's ticks), sim time; step_s: the physics step; servo: the servo class the
+    driver is told it drives (its compensation, driver_node's servo_class; None: none).
+    The same interface as ActuationChain: command(), targets(), hold(), active; and
+    timing, what driver_node publishes on actuation/timing.
     """
 
     def __init__(self, protocol: str, calibration: Calibration, baud: int = 0,
                  frame_rate_hz: float | None = None, extrapolation_s: float | None = None,
                  phase_s: float = 0.0, query_rate_hz: float | None = None,
-                 readback: bool | None = None, step_s: float = 1.0 / 240.0) -> None:
+                 readback: bool | None = None, step_s: float = 1.0 / 240.0,
+                 servo: ServoProfile | None = None) -> None:
         """Build the chain, the link and the board; the link connects at phase_s."""
         from snake_driver.node_settings import DriverSettings
         drv = DriverSettings()        # None: as driver_node runs by default
@@ -135,7 +140,8 @@ class BoardActuation:
                             readback=readback, query_rate_hz=query_rate_hz)
         self.link, self.chain = servo_chain(proto, calibration, config, extrapolation_s,
                                             serial_factory=lambda **_kw: self.line,
-                                            clock=self._now)
+                                            clock=self._now, servo=servo)
+        self.timing: ActuationTiming = actuation_timing(self.link)
         self.phase_s = float(phase_s)
         self.step_s = float(step_s)
         self._pulse_period_s = PULSE_PERIOD_S.get(protocol) or 0.0
@@ -162,9 +168,15 @@ class BoardActuation:
 
     def command(self, t_s: float, positions: npt.ArrayLike,
                 velocities: npt.ArrayLike | None = None,
-                index: typing.Iterable[int] | None = None) -> None:
-        """Take a gait command computed for sim time t_s (see ActuationChain.command)."""
-        self.advance(t_s)             # the frames sent before it do not know it
+                index: typing.Iterable[int] | None = None,
+                now_s: float | None = None) -> None:
+        """
+        Take a gait command computed for sim time t_s (see ActuationChain.command).
+
+        now_s: when it arrives (default t_s); a command sent ahead of its time (the gait's
+        lead) arrives before its stamp, and the frames sent until then do not know it.
+        """
+        self.advance(t_s if now_s is None else now_s)
         self.chain.command(t_s, positions, velocities, index)
 
     def hold(self, positions: npt.ArrayLike) -> None:
@@ -217,14 +229,16 @@ class BoardActuation:
 def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s: float,
                    phase_s: float = 0.0, baud: int = 0, calibration_file: str = '',
                    frame_rate_hz: float | None = None,
-                   step_s: float = 1.0 / 240.0) -> typing.Any:
+                   step_s: float = 1.0 / 240.0, servo_class: str = 'none') -> typing.Any:
     """
     Return the command path of a simulation: 'ideal' or a board's name.
 
     'ideal' is an ActuationChain followed at every physics step: only the simulation has
     it (no frames, no line, no board). A board name is a BoardActuation with that board's
     packaged calibration for the seed robot (driver_node's default) unless
-    calibration_file names one; step_s: the physics step (s).
+    calibration_file names one; step_s: the physics step (s); servo_class: the servo class
+    the driver's chain compensates, as driver_node's servo_class ('none': no compensation;
+    SimParams.actuation_servo_class).
     """
     from snake_common.validation import one_of
     one_of('actuation', name, ACTUATIONS)
@@ -233,6 +247,8 @@ def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s
     from snake_driver.calibration import default_calibration_path, load_calibration
     from snake_driver.node_settings import DEFAULT_CALIBRATIONS
     path = calibration_file or default_calibration_path(DEFAULT_CALIBRATIONS[name])
+    from snake_driver.servos import profile
     return BoardActuation(name, load_calibration(path, joint_names), baud=baud,
                           frame_rate_hz=frame_rate_hz, extrapolation_s=extrapolation_s,
-                          phase_s=phase_s, step_s=step_s)
+                          phase_s=phase_s, step_s=step_s,
+                          servo=None if servo_class == 'none' else profile(servo_class))

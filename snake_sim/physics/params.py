@@ -232,6 +232,11 @@ class SimNodeSettings:
     actuation_phase_s: float = field(0.0, 'when the simulated link connects: the phase of its '
                                      "frames against the gait's ticks", 's', 0.0, 1.0,
                                      read_only=True)
+    actuation_servo_class: str = field(
+        'none', "the servo class the simulated board's driver chain compensates, as "
+        "driver_node's servo_class (its backlash inverse)",
+        choices=('none',) + tuple(SERVO_PROFILES), read_only=True,
+        note='none = no compensation')
     state_rate_hz: float = field(50.0, 'joint_states, odom, body/odom and TF rate (sim time)',
                                  'Hz', 0.1, 1000.0)
     lockstep: bool = field(False, 'sim-owned time in lockstep with the gait: advance one '
