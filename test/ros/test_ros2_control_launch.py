@@ -184,7 +184,7 @@ class TestRos2ControlLaunch(unittest.TestCase):
                              "ticks went out with the previous tick's velocities")
         # Every tick, exactly as computed (a dropped one would be a missing position).
         self.assertLessEqual(missing, 2, f'{missing} of {len(gait)} ticks never reached')
-        # Stamped by the controller_manager's update in sim time, in time for sim_node to
+        # Stamped by the controller_manager's update, in time for sim_node to
         # follow it (it trusts stamps up to 0.25 s either side of its clock). Each process
         # reads sim time from /clock (240 Hz) as it reaches it, so two processes' clocks differ
         # by their delivery: a CI run saw the update's stamp two clock ticks (8.3 ms) before
@@ -214,7 +214,14 @@ class TestRos2ControlLaunch(unittest.TestCase):
         home.points = [JointTrajectoryPoint(positions=[0.0] * len(names),
                                             velocities=[0.0] * len(names),
                                             time_from_start=Duration(sec=2))]
-        pub.publish(home)
+        # The controller's subscription may not have matched this new publisher when the
+        # first message goes out (the publisher sees it first; a volatile sample is then
+        # lost): again until the joints leave the gait's pose (a CI run saw it never move).
+        for _attempt in range(5):
+            pub.publish(home)
+            if self.ros.wait_for(
+                    lambda: max(abs(v) for v in self._positions().values()) < 0.8 * swing, 2.0):
+                break
         self.assertTrue(self.ros.wait_for(
             lambda: max(abs(v) for v in self._positions().values()) < 0.05, 15.0),
             self._positions())
