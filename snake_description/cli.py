@@ -23,6 +23,7 @@ snake-urdf: print (or write) the snake's URDF, the one sim_node and RViz use.
 import math
 import sys
 
+from snake_common.body import BodyGeometry
 from snake_common.cli_support import ArgumentParser, in_degrees, parse_args, run_main
 from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_description.urdf import build_urdf, ROS2_CONTROL_HARDWARE
@@ -39,12 +40,15 @@ def build_parser():
                         description="Print the snake robot's URDF (generated).")
     ap.add_argument('--n-segments', type=int, default=DEFAULT_N_SEGMENTS,
                     help=f'segments (default {DEFAULT_N_SEGMENTS})')
-    ap.add_argument('--spacing-m', dest='spacing', type=float, default=0.11,
-                    help='joint spacing, m (default 0.11)')
-    ap.add_argument('--segment-mass-kg', dest='segment_mass', type=float, default=0.2,
-                    help='mass of a segment, kg (default 0.2)')
-    ap.add_argument('--joint-limit-deg', dest='joint_limit', type=float, default=90.0,
-                    help='+- deg, both axes (default 90)')
+    body = BodyGeometry()      # the defaults (snake_common.body)
+    ap.add_argument('--spacing-m', dest='spacing', type=float, default=body.spacing_m,
+                    help=f'joint spacing, m (default {body.spacing_m:g})')
+    ap.add_argument('--segment-mass-kg', dest='segment_mass', type=float,
+                    default=body.segment_mass_kg,
+                    help=f'mass of a segment, kg (default {body.segment_mass_kg:g})')
+    limit_deg = math.degrees(body.joint_limit_rad)
+    ap.add_argument('--joint-limit-deg', dest='joint_limit', type=float, default=limit_deg,
+                    help=f'+- deg, both axes (default {limit_deg:g})')
     ap.add_argument('--no-sensor-frames', action='store_true',
                     help='leave out the head camera and IMU frames')
     ap.add_argument('--ros2-control', choices=sorted(ROS2_CONTROL_HARDWARE), default=None,
@@ -64,7 +68,7 @@ def _main(argv):
     args = parse_args(ap, argv)
     try:
         text = build_urdf(n_segments=args.n_segments, spacing_m=args.spacing,
-                          segment_length_m=min(0.10, args.spacing),
+                          segment_length_m=min(BodyGeometry().segment_length_m, args.spacing),
                           segment_mass_kg=args.segment_mass,
                           joint_limit_rad=math.radians(args.joint_limit),
                           sensor_frames=not args.no_sensor_frames,

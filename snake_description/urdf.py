@@ -40,9 +40,9 @@ free-floating base, and a massless one would be fixed to the world, so the head 
 import math
 from xml.sax.saxutils import quoteattr
 
-from snake_common.joints import check_n_segments, DEFAULT_N_SEGMENTS, joint_names
+from snake_common.body import BodyGeometry
+from snake_common.joints import check_n_segments, joint_names
 from snake_common.joints import pitch_name, yaw_name
-from snake_common.validation import in_range
 
 # The camera sits at the front of the head, a little above its centre line.
 CAMERA_FORWARD_FRACTION = 0.5   # of the segment length, from the head's centre
@@ -88,17 +88,24 @@ def _inertial(m, ixx, iyy, izz, x=0.0):
             f'    </inertial>\n')
 
 
-def build_urdf(n_segments=DEFAULT_N_SEGMENTS, spacing_m=0.11, segment_length_m=0.10,
-               segment_width_m=0.06, segment_height_m=0.05, segment_mass_kg=0.2,
-               joint_limit_rad=math.pi / 2.0, max_torque_n_m=1.0, max_speed_rad_s=6.0,
+_BODY = BodyGeometry()     # the defaults: one statement of the body (snake_common.body)
+
+
+def build_urdf(n_segments=_BODY.n_segments, spacing_m=_BODY.spacing_m,
+               segment_length_m=_BODY.segment_length_m, segment_width_m=_BODY.segment_width_m,
+               segment_height_m=_BODY.segment_height_m, segment_mass_kg=_BODY.segment_mass_kg,
+               joint_limit_rad=_BODY.joint_limit_rad,
+               servo_max_torque_n_m=_BODY.servo_max_torque_n_m,
+               servo_max_speed_rad_s=_BODY.servo_max_speed_rad_s,
                sensor_frames=True, wheel_visuals=True, name='snake', root_link=True,
                ros2_control=None,
                ros2_control_topics=('/snake/joint_commands', '/snake/joint_states')):
     """
     Return the URDF (a string) of an n-segment snake with a yaw and a pitch axis per joint.
 
-    Lengths in m, mass in kg, the joint limit in rad (symmetric), the servo's torque and
-    speed limits in N m and rad/s (written as the joints' effort and velocity limits).
+    The body's arguments are snake_common.body.BodyGeometry's fields, with its defaults and
+    ranges: lengths in m, mass in kg, the joint limit in rad (symmetric), the servo's torque
+    and speed limits in N m and rad/s (written as the joints' effort and velocity limits).
     sensor_frames adds the head's camera and IMU frames (the ROS description);
     wheel_visuals draws a wheel under each segment; root_link adds the inertia-free base_link
     (robot_state_publisher's KDL wants a root without inertia; PyBullet leaves it out).
@@ -108,19 +115,13 @@ def build_urdf(n_segments=DEFAULT_N_SEGMENTS, spacing_m=0.11, segment_length_m=0
     Raises ValueError naming a bad argument.
     """
     n = check_n_segments(n_segments)
-    spacing = in_range('spacing_m', spacing_m, 0.0, 10.0, low_open=True, unit='m')
-    length = in_range('segment_length_m', segment_length_m, 0.0, spacing, low_open=True,
-                      unit='m (up to spacing_m)')
-    width = in_range('segment_width_m', segment_width_m, 0.0, 10.0, low_open=True, unit='m')
-    height = in_range('segment_height_m', segment_height_m, 0.0, 10.0, low_open=True,
-                      unit='m')
-    mass = in_range('segment_mass_kg', segment_mass_kg, 0.0, 100.0, low_open=True, unit='kg')
-    limit = in_range('joint_limit_rad', joint_limit_rad, 0.0, math.pi, low_open=True,
-                     unit='rad')
-    effort = in_range('max_torque_n_m', max_torque_n_m, 0.0, 1000.0, low_open=True,
-                      unit='N m')
-    speed = in_range('max_speed_rad_s', max_speed_rad_s, 0.0, 1000.0, low_open=True,
-                     unit='rad/s')
+    body = BodyGeometry(n, spacing_m, segment_length_m, segment_width_m, segment_height_m,
+                        segment_mass_kg, joint_limit_rad, servo_max_speed_rad_s,
+                        servo_max_torque_n_m)
+    spacing, length = body.spacing_m, body.segment_length_m
+    width, height, mass = body.segment_width_m, body.segment_height_m, body.segment_mass_kg
+    limit, effort = body.joint_limit_rad, body.servo_max_torque_n_m
+    speed = body.servo_max_speed_rad_s
 
     ixx, iyy, izz = _box_inertia(mass, length, width, height)
     horn_i = HORN_MASS_KG * 0.01 ** 2 / 6.0

@@ -48,7 +48,7 @@ from snake_common.diagnostics import diagnostic_array
 from snake_common.joints import joint_names
 from snake_common.node_support import FieldParameters, guard_lifecycle_transitions
 from snake_common.node_support import ParameterFlow, run_node
-from snake_driver.actuation import ActuationChain, actuation_timing, servo_chain
+from snake_driver.actuation import actuation_timing, ActuationChain, servo_chain
 from snake_driver.calibration import Calibration, check_fits_protocol
 from snake_driver.calibration import default_calibration_path, load_calibration
 from snake_driver.commands import RateMeter

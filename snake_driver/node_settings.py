@@ -22,8 +22,8 @@ docs/driver.md table from it.
 
 import dataclasses
 
+from snake_common.body import body_field
 from snake_common.fields import field, validate
-from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_driver.calibration import SEED_CALIBRATION
 from snake_driver.protocols import PROTOCOLS
 from snake_driver.servos import PROFILES as SERVO_PROFILES
@@ -41,8 +41,7 @@ ON_SHUTDOWN = ('neutral', 'release')
 class DriverSettings:
     """Everything driver_node is configured with (the link's part becomes a LinkConfig)."""
 
-    n_segments: int = field(DEFAULT_N_SEGMENTS, 'number of snake segments (joints = 2 * (n - '
-                            '1))', '', 2, 64, read_only=True)
+    n_segments: int = body_field('n_segments')      # snake_common.body
     port: str = field('/dev/ttyUSB0', 'serial device of the servo controller (a stable '
                       '/dev/serial/by-id/... path is best)', read_only=True)
     baud: int = field(115200, 'serial line speed (the LSC boards ship at 9600)', 'bit/s', 300,

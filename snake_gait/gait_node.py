@@ -89,11 +89,11 @@ class GaitNode(Node):
         self._params = self._gait_params_from()
         check_file('correction_table', self._params.correction_table,
                    lambda _path: check_correction_table(self._params))
-        for key in ('forward_command_topic', 'forward_velocity_topic', 'trajectory_topic'):
-            check_topic(self, key, self.get_parameter(key).value)
-        if self.get_parameter('controller_manager').value.strip():
-            check_node('controller_manager', self.get_parameter('controller_manager').value)
         self._settings = self._settings_from()
+        for key in ('forward_command_topic', 'forward_velocity_topic', 'trajectory_topic'):
+            check_topic(self, key, getattr(self._settings, key))
+        if self._settings.controller_manager.strip():
+            check_node('controller_manager', self._settings.controller_manager)
         # The rules (inputs, watchdog, IMU queue, dt, throttling) are snake_gait.loop's.
         self._loop = GaitLoop(self._params, self._settings)
         self._outputs = OutputCheck(self)

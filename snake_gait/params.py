@@ -25,6 +25,7 @@ import dataclasses
 import math
 import typing
 
+from snake_common.body import body_field
 from snake_common.fields import dep, field, ref, validate
 from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_common.validation import one_of
@@ -84,8 +85,7 @@ class GaitParams:
         prototype drifted about 5 deg per cycle).
     """
 
-    n_segments: int = field(DEFAULT_N_SEGMENTS, 'number of rigid segments (joints = '
-                            'n_segments - 1 per axis)', '', 2, 64, read_only=True)
+    n_segments: int = body_field('n_segments')      # snake_common.body
     gait: str = field('serpentine', 'the gait, one of the registered gaits (snake_gait.gaits): '
                       + ', '.join(GAITS), check=False)
     omega: float = field(0.0, 'wave frequency; positive = forward (head first)', 'rad/s',

@@ -233,11 +233,9 @@ def camera_messages(t, stamp_ns, rgb, sim_params):
 
 def ros_urdf(sim_params):
     """Return the ROS URDF (robot_description) of sim_params' snake."""
+    from snake_common.body import body_values
     from snake_description.urdf import build_urdf
-    sp = sim_params
-    return build_urdf(sp.n_segments, sp.spacing_m, sp.segment_length_m, sp.segment_width_m,
-                      sp.segment_height_m, sp.segment_mass_kg, sp.joint_limit_rad,
-                      sp.servo_max_torque_n_m, sp.servo_max_speed_rad_s)
+    return build_urdf(**body_values(sim_params))
 
 
 def ros_chain(sim_params):

@@ -77,6 +77,29 @@ def test_sensor_frames_for_ros_and_not_for_pybullet():
     assert 'head_camera_link' not in links
 
 
+def test_the_body_is_stated_once_for_the_urdf_the_sim_and_the_nodes():
+    # build_urdf's defaults, the simulation's fields and the nodes' n_segments are
+    # snake_common.body.BodyGeometry's: the same default, unit and range everywhere.
+    import dataclasses
+    import inspect
+    from snake_common.body import BodyGeometry
+    from snake_driver.node_settings import DriverSettings
+    from snake_gait.params import GaitParams
+    from snake_sim.physics.params import SimParams
+    defaults = inspect.signature(urdf.build_urdf).parameters
+    body = {f.name: f for f in dataclasses.fields(BodyGeometry)}
+    sim = {f.name: f for f in dataclasses.fields(SimParams)}
+    for name, f in body.items():
+        assert defaults[name].default == f.default, name
+        assert sim[name].default == f.default and sim[name].metadata == f.metadata, name
+    for cls in (GaitParams, DriverSettings):
+        (n,) = [f for f in dataclasses.fields(cls) if f.name == 'n_segments']
+        assert n.default == body['n_segments'].default
+        assert n.metadata == body['n_segments'].metadata
+    with pytest.raises(ValueError, match='servo_max_speed_rad_s'):
+        urdf.build_urdf(servo_max_speed_rad_s=0.0)
+
+
 def test_bad_arguments_name_the_field():
     with pytest.raises(ValueError, match='n_segments'):
         urdf.build_urdf(n_segments=1)
@@ -107,7 +130,7 @@ def test_urdf_module_needs_no_pybullet():
 def test_ros2_control_block_every_joint_with_the_urdf_limits(hardware):
     n = 9
     plain = urdf.build_urdf(n_segments=n)
-    text = urdf.build_urdf(n_segments=n, joint_limit_rad=1.2, max_speed_rad_s=5.0,
+    text = urdf.build_urdf(n_segments=n, joint_limit_rad=1.2, servo_max_speed_rad_s=5.0,
                            ros2_control=hardware,
                            ros2_control_topics=('/s/joint_commands', '/s/joint_states'))
     root, _links, joints = parse(text)

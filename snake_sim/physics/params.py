@@ -25,8 +25,8 @@ import dataclasses
 import math
 import typing
 
+from snake_common.body import body_field
 from snake_common.fields import dep, field, ref, validate
-from snake_common.joints import DEFAULT_N_SEGMENTS
 from snake_common.validation import one_of
 from snake_sim.physics.servo_model import PROFILES as SERVO_PROFILES
 
@@ -76,19 +76,14 @@ class SimParams:
     camera_near_m, camera_far_m.
     """
 
-    n_segments: int = field(DEFAULT_N_SEGMENTS, 'number of rigid segments (joints = '
-                            'n_segments - 1 per axis)', '', 2, 64, read_only=True)
-    spacing_m: float = field(0.11, 'joint spacing', 'm', 0.01, 10.0, read_only=True)
-    segment_length_m: float = field(0.10, 'length of a segment box', 'm', 0.0,
-                                    ref('spacing_m', 10.0), low_open=True, read_only=True)
-    segment_width_m: float = field(0.06, 'width of a segment box', 'm', 0.0, 10.0,
-                                   low_open=True, read_only=True)
-    segment_height_m: float = field(0.05, 'height of a segment box', 'm', 0.0, 10.0,
-                                    low_open=True, read_only=True)
-    segment_mass_kg: float = field(0.2, 'mass of a segment', 'kg', 0.001, 100.0,
-                                   read_only=True)
-    joint_limit_rad: float = field(math.pi / 2.0, 'joint limit, +-, both axes', 'rad', 0.0,
-                                   math.pi, low_open=True, read_only=True)
+    # The body (snake_common.body: one statement for the URDF, the sim and the nodes).
+    n_segments: int = body_field('n_segments')
+    spacing_m: float = body_field('spacing_m')
+    segment_length_m: float = body_field('segment_length_m')
+    segment_width_m: float = body_field('segment_width_m')
+    segment_height_m: float = body_field('segment_height_m')
+    segment_mass_kg: float = body_field('segment_mass_kg')
+    joint_limit_rad: float = body_field('joint_limit_rad')
     physics_rate_hz: float = field(240.0, 'fixed physics step rate', 'Hz', 30.0, 10000.0,
                                    read_only=True)
     solver_iterations: int = field(10, 'PyBullet constraint solver iterations per step', '',
@@ -106,10 +101,8 @@ class SimParams:
                                         1e-4, 1.0, read_only=True)
     ground_friction: float = field(0.5, 'isotropic ground: contact friction coefficient', '',
                                    0.0, 10.0, read_only=True)
-    servo_max_speed_rad_s: float = field(6.0, 'servo speed limit', 'rad/s', 0.0, 100.0,
-                                         low_open=True, read_only=True)
-    servo_max_torque_n_m: float = field(1.0, 'servo torque limit', 'N m', 0.0, 1000.0,
-                                        low_open=True, read_only=True)
+    servo_max_speed_rad_s: float = body_field('servo_max_speed_rad_s')
+    servo_max_torque_n_m: float = body_field('servo_max_torque_n_m')
     servo_kp_per_s: float = field(48.0, 'servo position gain: speed demand per rad of error',
                                   '1/s', 0.0, ref('physics_rate_hz', 10000.0), low_open=True,
                                   read_only=True)

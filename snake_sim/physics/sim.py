@@ -39,6 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from snake_common import quaternion
+from snake_common.body import body_values
 from snake_common.joints import joint_names
 from snake_description.urdf import build_urdf, camera_offset, segment_link
 from snake_sim.physics import ground
@@ -138,10 +139,8 @@ class SnakeSim:
         start = (p.start_x_m, p.start_y_m, p.start_heading_rad)
         self.scene = scene.build_scene(c, p.objects, start)
 
-        urdf = build_urdf(p.n_segments, p.spacing_m, p.segment_length_m, p.segment_width_m,
-                          p.segment_height_m, p.segment_mass_kg, p.joint_limit_rad,
-                          p.servo_max_torque_n_m, p.servo_max_speed_rad_s,
-                          sensor_frames=False, wheel_visuals=True, root_link=False)
+        urdf = build_urdf(**body_values(p), sensor_frames=False, wheel_visuals=True,
+                          root_link=False)
         self.rest_height_m = p.segment_height_m / 2.0
         with tempfile.TemporaryDirectory(prefix='snake_sim_') as tmp:
             path = os.path.join(tmp, 'snake.urdf')
