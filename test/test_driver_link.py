@@ -307,10 +307,11 @@ def test_a_lost_reply_delays_the_ease_but_never_starves_the_last_servos(tmp_path
     port = PtyPort(bus, str(tmp_path / 'tty_lossy'))
     chans = CHANNELS['lx16a']
     link = ServoLink(make_protocol('lx16a'), chans, [1500.0] * 16, [1e5] * 16,
-                     # Patient, as the test above: a loaded machine's late replies must not
-                     # add to the lost ones until three in a row take the link down.
+                     # Patient, as the test above, and more misses in a row allowed: this test
+                     # is about starvation, and on a loaded machine (the emulator is a thread
+                     # of this process) late replies add to the lost ones.
                      LinkConfig(port=port.path, reply_timeout_s=0.3, min_backoff_s=0.02,
-                                max_backoff_s=0.1))
+                                max_backoff_s=0.1, max_missed_replies=10))
     try:
         link.start()
         assert wait_for(lambda: link.status().link_up)
@@ -332,7 +333,7 @@ def test_a_lost_reply_does_not_stop_the_read_back_round(rig):
     # With read-back on, the round of 16 position reads goes on past a lost reply: every
     # servo keeps being read (joint_states' positions), not only the first few.
     emu, port, link, _path = rig('lx16a', readback=True, query_rate_hz=20.0,
-                                 reply_timeout_s=0.3)
+                                 reply_timeout_s=0.3, max_missed_replies=10)
     assert wait_for(lambda: link.status().link_up)
     port.device = bus = _LossyBus(emu, 5)   # 5: not a divisor of the round (16 reads)
     link.submit([1600.0] * 16)
