@@ -116,7 +116,9 @@ def reevaluate(path, i, j):
     sim = tune.sim_from_record(data['sim_params'], n)
     tuner = tune_cli.table_tuner(data)
     evaluate = tune.pybullet_evaluator(gait, sim, cycles=tuner.get('cycles', 3.0),
-                                       pipeline=tuner.get('pipeline', False))
+                                       pipeline=tuner.get('pipeline', False),
+                                       actuation=tuner.get('actuation', 'ideal'),
+                                       actuation_baud=tuner.get('actuation_baud', 0))
     m = evaluate(data['g'][i][j], data['h'][i][j])
     return data, m
 
@@ -211,3 +213,24 @@ def test_pipeline_option_runs_through_the_pipeline_or_says_it_cannot(capsys):
     # 50 Hz commands followed by the servos: another head motion, not the same run.
     assert piped['objective'] != pytest.approx(plain['objective'], rel=1e-3)
     assert 0.0 < piped['objective'] < 3.0 * plain['objective']
+
+
+def test_actuation_tunes_through_the_robots_command_path(capsys):
+    # --actuation ssc32: each run goes through the driver's chain and link and the board model
+    # (the robot's path), not the simulation's ideal one; the table records it.
+    from snake_sim.physics.params import SimParams
+    gait = GaitParams.from_winding(a=math.pi / 3, omega=1.25 * math.pi)
+    sim = SimParams(servo_profile='hs422')
+    ideal = tune.pybullet_evaluator(gait, sim, cycles=2.0, pipeline=True)(1.0, 8.15)
+    board = tune.pybullet_evaluator(gait, sim, cycles=2.0, pipeline=True, actuation='ssc32',
+                                    actuation_baud=115200)(1.0, 8.15)
+    assert board['objective'] != pytest.approx(ideal['objective'], rel=1e-3)
+    s = tune.TunerSettings(pipeline=True, actuation='ssc32', actuation_baud=115200)
+    assert s.as_dict()['actuation'] == 'ssc32' and s.as_dict()['actuation_baud'] == 115200
+    with pytest.raises(ValueError, match='actuation.*needs pipeline'):
+        tune.TunerSettings(actuation='ssc32')
+    with pytest.raises(ValueError, match='actuation'):
+        tune.TunerSettings(pipeline=True, actuation='pca9685')
+    with pytest.raises(SystemExit):
+        tune_cli.main(['--actuation', 'lx16a', '--quiet'])       # without --pipeline
+    assert 'needs pipeline' in capsys.readouterr().err

@@ -52,6 +52,7 @@ from snake_gait import serpenoid
 from snake_gait.adaptive import CorrectionTable, TABLE_NAME
 from snake_gait.correction_tables import read_table
 from snake_gait.params import GaitParams
+from snake_sim.physics.params import ACTUATIONS
 from snake_sim.tuning import tune
 import yaml
 
@@ -129,6 +130,12 @@ def build_parser():
                     help='tune through the in-process equivalent of the ROS pipeline (gait '
                          'commands at 50 Hz, the servos following them, the --sim sensor '
                          'model) instead of the gait stepped at the physics rate')
+    ap.add_argument('--actuation', default='ideal', choices=ACTUATIONS,
+                    help="with --pipeline: the command path, 'ideal' (default) or a servo "
+                         "board through the driver's own chain and link (use --sim "
+                         "servo_profile=... for its servos): a table for the robot's path")
+    ap.add_argument('--baud', type=number(0, 10**7, kind=int), default=0,
+                    help="--actuation's line speed, bit/s (default 0: the board's own)")
     ap.add_argument('--jobs', type=int, default=0,
                     help='simulations in parallel (processes; default: all cores)')
     ap.add_argument('--table', action='store_true', help='tune a grid of alpha and omega')
@@ -157,7 +164,8 @@ def make_evaluator(args, gait):
     if args.backend == 'quasistatic':
         return tune.quasistatic_evaluator(gait)
     return tune.pybullet_evaluator(gait, sim_from(args), cycles=args.cycles,
-                                   pipeline=args.pipeline)
+                                   pipeline=args.pipeline, actuation=args.actuation,
+                                   actuation_baud=args.baud)
 
 
 def gait_for(args, alpha=None, omega=None):
@@ -193,7 +201,8 @@ def settings_from(args):
     """Return the TunerSettings the command line asks for."""
     return tune.TunerSettings(max_runs=args.max_runs, harmonic_max_runs=args.harmonic_max_runs,
                               cycles=args.cycles, turn_gamma_rad=math.radians(args.gamma_deg),
-                              pipeline=args.pipeline)
+                              pipeline=args.pipeline, actuation=args.actuation,
+                              actuation_baud=args.baud)
 
 
 def sim_from(args):
@@ -417,6 +426,8 @@ def evaluate_table(args, path, argv=None):
     recorded = table_tuner(data)
     args.cycles = float(recorded.get('cycles', args.cycles))
     args.pipeline = bool(recorded.get('pipeline', False))
+    args.actuation = str(recorded.get('actuation', 'ideal'))
+    args.baud = int(recorded.get('actuation_baud', 0))
     args.n_segments, args.kn = int(data['n_segments']), float(data['kn'])
     settings = settings_from(args)
     sim = tune.sim_from_record(data['sim_params'], args.n_segments) if 'sim_params' in data \
@@ -513,7 +524,7 @@ def _main(argv):
         gait = gait_for(args)
         settings_from(args)
         sim_from(args)
-        tune.episode_options(args.pipeline)
+        tune.episode_options(args.pipeline, args.actuation, args.baud)
     except ValueError as e:
         ap.error(in_degrees(e, _DEGREE_OPTIONS))
     if args.out and not (args.table or args.third or args.turning or args.evaluate):

@@ -160,14 +160,28 @@ def quasistatic_evaluator(gait_params, model=None, duration_s=None):
     return evaluate
 
 
-def episode_options(pipeline):
+def check_actuation(pipeline, actuation):
+    """Raise ValueError unless actuation is a command path, and a board has the pipeline."""
+    from snake_common.validation import one_of
+    from snake_sim.physics.params import ACTUATIONS
+    one_of('actuation', actuation, ACTUATIONS)
+    if actuation != 'ideal' and not pipeline:
+        raise ValueError(f'actuation = {actuation!r} needs pipeline = true (the board is on '
+                         "the pipeline's command path)")
+
+
+def episode_options(pipeline, actuation='ideal', actuation_baud=0):
     """
     Return run_episode's keyword arguments for the path to tune through.
 
     pipeline: the in-process equivalent of the ROS pipeline (run_episode(pipeline=True): gait
     commands at 50 Hz that the servos follow, the modelled head IMU); raises ValueError when
-    this version's run_episode has no such path.
+    this version's run_episode has no such path. actuation, actuation_baud: the command path
+    within it (sim_node's parameters): 'ideal', or a servo board through the driver's own
+    chain and link (its frames, line time, the board's interpolation), so that a table is
+    tuned for the robot's path, not the simulation's ideal one. A board needs the pipeline.
     """
+    check_actuation(pipeline, actuation)
     if not pipeline:
         return {}
     import inspect
@@ -175,19 +189,23 @@ def episode_options(pipeline):
     if 'pipeline' not in inspect.signature(run_episode).parameters:
         raise ValueError('pipeline: this version of snake_sim.evaluation.episode.run_episode '
                          'has no in-process pipeline path')
-    return {'pipeline': True}
+    if actuation == 'ideal':
+        return {'pipeline': True}
+    return {'pipeline': True, 'actuation': actuation, 'actuation_baud': int(actuation_baud)}
 
 
-def pybullet_evaluator(gait_params, sim_params=None, cycles=4.0, pipeline=False):
+def pybullet_evaluator(gait_params, sim_params=None, cycles=4.0, pipeline=False,
+                       actuation='ideal', actuation_baud=0):
     """
     Return evaluate(g, h) on the PyBullet simulation (snake_sim.evaluation.episode.run_episode).
 
-    pipeline: run each episode through the in-process pipeline (episode_options).
+    pipeline, actuation, actuation_baud: the path each episode runs through
+    (episode_options).
     """
     from snake_sim.evaluation.episode import run_episode, settle_time
     from snake_sim.evaluation.metrics import lowpass
     period = 2.0 * math.pi / abs(gait_params.omega)
-    options = episode_options(pipeline)
+    options = episode_options(pipeline, actuation, actuation_baud)
 
     def evaluate(g, h):
         p = dataclasses.replace(gait_params, head_correction='fixed', correction_gain=g,
@@ -222,7 +240,7 @@ def harmonic_scale(order, gait_params):
 
 
 def pybullet_harmonic_evaluator(order, gait_params, sim_params=None, cycles=4.0,
-                                pipeline=False):
+                                pipeline=False, actuation='ideal', actuation_baud=0):
     """
     Return evaluate(k, h) of the harmonic term of order (2: turning, 3: third) in PyBullet.
 
@@ -234,7 +252,7 @@ def pybullet_harmonic_evaluator(order, gait_params, sim_params=None, cycles=4.0,
     from snake_sim.evaluation.metrics import lowpass
     period = 2.0 * math.pi / abs(gait_params.omega)
     prefix = HARMONICS[order]
-    options = episode_options(pipeline)
+    options = episode_options(pipeline, actuation, actuation_baud)
 
     def evaluate(k, h):
         p = dataclasses.replace(gait_params, head_correction='fixed',
@@ -275,13 +293,14 @@ def harmonic_seed(order, metrics, gait_params):
 
 
 def tune_harmonic(order, gait_params, sim_params=None, max_runs=40, cycles=4.0,
-                  progress=None, pipeline=False):
+                  progress=None, pipeline=False, actuation='ideal', actuation_baud=0):
     """
     Tune the harmonic term of order (2: turning, 3: third) for gait_params; a TuneResult.
 
     Seeded from one run without the term; if the term does not help, it is left out (k = 0).
     """
-    evaluate = pybullet_harmonic_evaluator(order, gait_params, sim_params, cycles, pipeline)
+    evaluate = pybullet_harmonic_evaluator(order, gait_params, sim_params, cycles, pipeline,
+                                           actuation, actuation_baud)
     first = evaluate(0.0, 0.0)
     seed = harmonic_seed(order, first, gait_params)
 
@@ -340,7 +359,9 @@ class TunerSettings:
     (g, h) around the kinematic seed; turn_gamma_rad: the gamma the turning term is tuned at;
     pipeline: run every episode through the in-process equivalent of the ROS pipeline (50 Hz
     commands, the servos following them, the sensor model of sim_params) instead of the
-    gait stepped at the physics rate.
+    gait stepped at the physics rate; actuation, actuation_baud: its command path ('ideal',
+    or a servo board through the driver's chain and link at that baud rate, 0: the board's
+    default; episode_options), for a table tuned for the robot's path.
     """
 
     max_runs: int = 24
@@ -351,6 +372,8 @@ class TunerSettings:
     step: tuple = (0.06, 0.2)
     turn_gamma_rad: float = math.radians(10.0)
     pipeline: bool = False
+    actuation: str = 'ideal'
+    actuation_baud: int = 0
 
     def __post_init__(self):
         from snake_common.validation import in_range
@@ -366,6 +389,10 @@ class TunerSettings:
         if not isinstance(self.pipeline, bool):
             raise ValueError(f'pipeline = {self.pipeline!r} is not allowed: it must be true or '
                              'false')
+        if not isinstance(self.actuation_baud, int) or not 0 <= self.actuation_baud <= 10**7:
+            raise ValueError(f'actuation_baud = {self.actuation_baud!r} is not allowed: it must '
+                             "be an integer in [0, 10000000] bit/s (0: the board's default)")
+        check_actuation(self.pipeline, self.actuation)
 
     def as_dict(self):
         """Return the settings as plain YAML types."""
@@ -410,7 +437,8 @@ def tune_cell(task):
     out: dict = {'index': list(task.index), 'runs': 0}
     if 'gh' in task.terms:
         evaluate = pybullet_evaluator(dataclasses.replace(gait, gamma=0.0), task.sim_params,
-                                      cycles=s.cycles, pipeline=s.pipeline)
+                                      cycles=s.cycles, pipeline=s.pipeline,
+                                      actuation=s.actuation, actuation_baud=s.actuation_baud)
         if task.evaluate_only:
             gh = (gait.correction_gain, gait.correction_phase)
             m = evaluate(*gh)
@@ -430,7 +458,8 @@ def tune_cell(task):
         hg = dataclasses.replace(gait, gamma=gamma)
         _count_run()        # the seed run, made before the optimiser's
         res = tune_harmonic(order, hg, task.sim_params, max_runs=s.harmonic_max_runs,
-                            cycles=s.cycles, pipeline=s.pipeline, progress=_count_run)
+                            cycles=s.cycles, pipeline=s.pipeline, progress=_count_run,
+                            actuation=s.actuation, actuation_baud=s.actuation_baud)
         gait = dataclasses.replace(gait, **{f'{prefix}_k': res.g, f'{prefix}_h': res.h})
         out.update({f'{prefix}_k': res.g, f'{prefix}_h': res.h, f'{prefix}_runs': res.runs,
                     f'{prefix}_peak_before_deg_s': res.baseline['peak'],
