@@ -48,3 +48,19 @@ def test_snake_sim_help_states_the_fields_defaults():
                    f"coupling phase h, in units of beta ('fixed'; default {gp.correction_phase})",
                    f'(default {SimNodeSettings().scene})'):
         assert stated in text, stated
+
+
+def test_snake_sim_checks_its_options_against_the_fields_ranges(capsys):
+    # The ranges are the fields' too: a bad value is a usage error naming the option (it used
+    # to pass --baud -3 unchecked, or to name the field instead of the option).
+    import pytest
+    for argv, option, text in ((['--baud', '-3'], '--baud', '[0, 1e+07] bit/s'),
+                               (['--n-segments', '1'], '--n-segments', '[2, 64]'),
+                               (['--physics-rate-hz', '5'], '--physics-rate-hz', '[30, 10000] Hz'),
+                               (['--servo-max-speed-rad-s', '500'], '--servo-max-speed-rad-s',
+                                '(0, 100] rad/s')):
+        with pytest.raises(SystemExit) as e:
+            build_parser().parse_args(argv)
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert f'argument {option}' in err and text in err, err

@@ -29,8 +29,7 @@ import sys
 import time
 
 from snake_common.cli_support import ArgumentParser, finite, in_degrees, make_dirs, parse_args
-from snake_common.cli_support import positive, run_main
-from snake_sim.physics.params import ACTUATIONS
+from snake_common.cli_support import from_field, positive, run_main
 
 EPILOG = """\
 outputs (in --out; with --compare one folder per run plus compare/):
@@ -80,7 +79,8 @@ def add_gait_arguments(ap, omega_default=1.25 * math.pi,
     g.add_argument('--correction-phase', dest='h', type=_finite, default=gp.correction_phase,
                    help=f"coupling phase h, in units of beta ('fixed'; default "
                    f'{gp.correction_phase})')
-    g.add_argument('--n-segments', type=int, default=gp.n_segments)
+    g.add_argument('--n-segments', **from_field(GaitParams, 'n_segments'),
+                   help=f'rigid segments (default {gp.n_segments})')
     g.add_argument('--omega-accel-rad-s2', dest='omega_accel', type=_positive(float),
                    default=None, help='start-up ramp of omega, rad/s^2 (default: the gait '
                    f'default, {gp.omega_accel_rad_s2})')
@@ -113,8 +113,9 @@ def add_simulation_arguments(ap, duration_default=20.0,
     s.add_argument('--start-heading-deg', dest='start_heading', type=_finite,
                    default=math.degrees(sp.start_heading_rad),
                    help="robot's start heading in the world, deg")
-    s.add_argument('--physics-rate-hz', dest='physics_rate', type=_positive(float),
-                   default=sp.physics_rate_hz, help=f'Hz (default {sp.physics_rate_hz:g})')
+    s.add_argument('--physics-rate-hz', dest='physics_rate',
+                   **from_field(SimParams, 'physics_rate_hz'),
+                   help=f'Hz (default {sp.physics_rate_hz:g})')
     s.add_argument('--command-rate-hz', dest='command_rate', type=_positive(float),
                    default=None,
                    help='gait command rate, Hz (default: every physics step; 50 with '
@@ -124,23 +125,23 @@ def add_simulation_arguments(ap, duration_default=20.0,
                    'ticks at --command-rate-hz (50 Hz), the servos follow each command by its '
                    'velocity, the gait reads the modelled head IMU (its samples late, noisy, '
                    'biased as --profile says)')
-    s.add_argument('--actuation', default=node.actuation, choices=ACTUATIONS,
+    s.add_argument('--actuation', **from_field(SimNodeSettings, 'actuation'),
                    help='with --pipeline: the command path to the servos: ideal (each command '
                    'followed at every physics step, only the simulation has it) or a board '
                    "(the driver's actuation chain and link, frames at its cadence, the board "
                    'model: what a robot with that controller gets)')
-    s.add_argument('--baud', type=int, default=node.actuation_baud,
+    s.add_argument('--baud', **from_field(SimNodeSettings, 'actuation_baud'),
                    help='with --actuation BOARD: its line speed, bit/s (default: the '
                    "protocol's; the LSC boards ship at 9600)")
     s.add_argument('--profile', default='ideal',
                    help='sensor and servo profile: ideal (exact IMU) or a name in '
                    'config/profiles, e.g. realistic (100 Hz IMU 30 ms late, gyro noise and '
                    'bias, no orientation)')
-    s.add_argument('--servo-max-speed-rad-s', dest='servo_speed', type=_positive(float),
-                   default=sp.servo_max_speed_rad_s,
+    s.add_argument('--servo-max-speed-rad-s', dest='servo_speed',
+                   **from_field(SimParams, 'servo_max_speed_rad_s'),
                    help=f'servo speed limit, rad/s (default {sp.servo_max_speed_rad_s:g})')
-    s.add_argument('--servo-max-torque-n-m', dest='servo_torque', type=_positive(float),
-                   default=sp.servo_max_torque_n_m,
+    s.add_argument('--servo-max-torque-n-m', dest='servo_torque',
+                   **from_field(SimParams, 'servo_max_torque_n_m'),
                    help=f'servo torque limit, N m (default {sp.servo_max_torque_n_m:g})')
     c = ap.add_argument_group('camera')
     c.add_argument('--no-camera', action='store_true',
