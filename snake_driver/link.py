@@ -719,8 +719,14 @@ class ServoLink:
         return sorted(left, key=lambda i: rows[i][0])
 
     def _ask_settled(self, now: float) -> None:
-        """Queue the settle queries unless some are under way (at most once a frame period)."""
-        if self._pending is None and not self._query_queue and now >= self._next_settle_t \
+        """
+        Queue the settle queries in place of any others (at most once a frame period).
+
+        The settle queries go before the periodic round's: on a loaded machine a round of
+        16 read-backs can take longer than its period, and waiting for an empty queue then
+        left the settle to the round's reads, a servo missed in it a whole round late.
+        """
+        if self._pending is None and now >= self._next_settle_t \
                 and now >= self._line_free_t - _PACING_SLACK_S:
             channels = self.channels
             if self.protocol.knows_position:

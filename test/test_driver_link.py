@@ -203,7 +203,14 @@ def test_shutdown_eases_to_the_targets_then_releases(rig, protocol):
     link.submit([1800.0] * 16)
     assert wait_for(lambda: at(emu, chans, [1800.0] * 16, protocol))
     link.submit([1500.0] * 16, [2000.0] * 16)   # ease to neutral at 2000 us/s
-    assert link.shutdown(release=True, timeout_s=3.0)
+    t0 = time.monotonic()
+    # Patient: on a loaded machine 16 position reads one after the other can take seconds.
+    ok = link.shutdown(release=True, timeout_s=10.0)
+    st = link.status()
+    assert ok, (f'{time.monotonic() - t0:.2f} s; up {st.link_up}, errors {st.errors}, missed '
+                f'{st.missed_replies}, last error {st.last_error!r}; read {st.readback_pulses}; '
+                f'sent {st.sent_pulses}; emulator {[emu.position_us(c) for c in chans]}; '
+                f'events {link.drain_events()}; settle left {link._unsettled()}')
     # The emulator reads the bytes the driver wrote when its thread next runs; a release
     # that came before the move ended leaves the servo short of neutral for good.
     assert port.settle()
