@@ -383,6 +383,10 @@ class SimNode(Node):
                 self._sim_at_wall0 -= lag - MAX_BACKLOG_S
                 target = self.sim.time_s + MAX_BACKLOG_S
             steps = int((target - self.sim.time_s) / dt + 1e-9)
+            if self._bridge is not None and steps:
+                # Every byte the driver wrote up to now is on the board before the physics
+                # steps up to now (the bridge's thread may not have had the interpreter).
+                self._bridge.pump()
         else:
             steps = max(1, int(round(FAST_BATCH_S / dt)))
         for _ in range(steps):

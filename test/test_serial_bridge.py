@@ -87,6 +87,25 @@ def test_the_bytes_are_stamped_when_written_while_this_process_is_busy(tmp_path)
     assert moves[0]['t'] - t_write < 0.1, (moves[0]['t'] - t_write, held[1] - t_write)
 
 
+def test_pump_puts_what_was_written_on_the_board_before_the_physics_steps(tmp_path):
+    # sim_node pumps before each batch of physics steps: the bytes written while this
+    # process computed are on the board at once, whichever thread gets the interpreter next.
+    bridge = _bridge(tmp_path)
+    try:
+        at = time.monotonic() + 1.0
+        writer = subprocess.Popen([sys.executable, '-c', _WRITER, bridge.path, repr(at)],
+                                  stdout=subprocess.PIPE, text=True)
+        time.sleep(max(0.0, at - 0.4 - time.monotonic()))
+        held = _hold_the_interpreter(1.6)
+        bridge.pump()
+        moves = bridge.board.board.moves()
+        t_write = float(writer.communicate(timeout=10.0)[0])
+    finally:
+        bridge.close()
+    assert held[0] < t_write < held[1] - 0.3, (held, t_write)
+    assert len(moves) == 1 and moves[0]['t'] - t_write < 0.1
+
+
 def test_replies_still_reach_the_driver_and_close_leaves_nothing_behind(tmp_path):
     bridge = _bridge(tmp_path)
     path = bridge.path

@@ -38,12 +38,14 @@ that each such frame acted that much late on the board (a staircase in the servo
 that no robot's controller, which takes the bytes off its UART, has). The reader stamps each
 read with time.monotonic() (the steady clock) and passes (stamp, bytes) through a pipe to the
 bridge's thread, which feeds the board at that time on clock (the same clock rate: clock()
-minus time.monotonic() is constant).
+minus time.monotonic() is constant); pump() feeds what has come so far from any thread
+(sim_node calls it before each batch of physics steps).
 Bytes that arrive in one read share its time: a pty delivers what the driver wrote since
 the last read at once (the line time the board adds spreads them again, 10 bits a byte at
 its baud rate).
 """
 
+import collections
 import os
 import select
 import struct
@@ -112,6 +114,11 @@ class SerialBridge:
         os.symlink(os.ttyname(self._slave), self.path)
         self._stop = threading.Event()
         self._pipe_r, pipe_w = os.pipe()
+        os.set_blocking(self._pipe_r, False)
+        self._pipe_lock = threading.Lock()
+        self._buf = b''
+        self._reader_done = False
+        self._replies: collections.deque[tuple[float, bytes]] = collections.deque()
         try:
             self._reader = subprocess.Popen(
                 [sys.executable, '-I', '-S', '-c', _READER, str(self._master), str(pipe_w)],
@@ -121,43 +128,60 @@ class SerialBridge:
         self._thread = threading.Thread(target=self._serve, daemon=True, name='serial-bridge')
         self._thread.start()
 
-    def _records(self) -> typing.Iterator[tuple[float, bytes]]:
-        # (time.monotonic() of the read, bytes) from the reader's pipe, as they come.
-        buf = b''
-        while not self._stop.is_set():
-            try:
-                ready, _, _ = select.select([self._pipe_r], [], [], 0.01)
-            except (OSError, ValueError):
-                return
-            if not ready:
-                continue
-            try:
-                chunk = os.read(self._pipe_r, 65536)
-            except OSError:
-                return
-            if not chunk:
-                return          # the reader ended
-            buf += chunk
-            while len(buf) >= _RECORD.size:
-                t, n = _RECORD.unpack_from(buf)
-                if len(buf) < _RECORD.size + n:
+    def pump(self) -> None:
+        """
+        Feed the board every read the reader has passed on so far (at its stamp), now.
+
+        The bridge's thread does this as the reads come; sim_node also calls it before each
+        batch of physics steps, so that a batch never steps past bytes already written
+        because that thread had not had the interpreter yet. Replies are written by the
+        bridge's thread when due.
+        """
+        with self._pipe_lock:
+            while True:
+                try:
+                    chunk = os.read(self._pipe_r, 65536)
+                except BlockingIOError:
                     break
-                yield t, buf[_RECORD.size:_RECORD.size + n]
-                buf = buf[_RECORD.size + n:]
+                except OSError:
+                    chunk = b''
+                if not chunk:
+                    self._reader_done = True     # the reader ended
+                    break
+                self._buf += chunk
+            while len(self._buf) >= _RECORD.size:
+                t_read, n = _RECORD.unpack_from(self._buf)
+                if len(self._buf) < _RECORD.size + n:
+                    break
+                data = self._buf[_RECORD.size:_RECORD.size + n]
+                self._buf = self._buf[_RECORD.size + n:]
+                with self._lock:
+                    # On the board's clock: the read's steady time, not when it was fed.
+                    reply = self.board.feed(data, self.clock() - (time.monotonic() - t_read))
+                    self.bytes_in += len(data)
+                    if reply:
+                        self._replies.append((self.board.board.reply_done_s, reply))
 
     def _serve(self) -> None:
-        for t_read, data in self._records():
+        while not self._stop.is_set() and not self._reader_done:
             with self._lock:
-                # On the board's clock: the read's steady time, not when this thread got to it.
-                now = self.clock() - (time.monotonic() - t_read)
-                reply = self.board.feed(data, now)
-                self.bytes_in += len(data)
-                done_s = self.board.board.reply_done_s
-            if reply:
-                # The reply is on the host's side once the board has sent its last byte.
-                wait_s = done_s - self.clock()
-                if 0.0 < wait_s < MAX_REPLY_WAIT_S:
-                    self._stop.wait(wait_s)
+                due = self._replies[0][0] if self._replies else None
+            wait_s = 0.01 if due is None else min(0.01, max(0.0, due - self.clock()))
+            try:
+                select.select([self._pipe_r], [], [], wait_s)
+            except (OSError, ValueError):
+                return
+            self.pump()
+            while True:
+                with self._lock:
+                    if not self._replies:
+                        break
+                    due, reply = self._replies[0]
+                    # On the host's side once the board has sent its last byte (a reply due
+                    # implausibly far ahead goes at once).
+                    if 0.0 < due - self.clock() < MAX_REPLY_WAIT_S:
+                        break
+                    self._replies.popleft()
                 try:
                     os.write(self._master, reply)
                     self.bytes_out += len(reply)
