@@ -89,6 +89,7 @@ def _wire(job):
     return {'board': board, 'mode': mode, 'path': 'wire', 'peak': y['peak'],
             'peak_unfiltered': y['peak_unfiltered'], 'rms': y['rms'],
             'speed_m_s': rep['speed_m_s'], 'real_time_factor': rep['real_time_factor'],
+            'dropped_backlog_s': rep['params']['run'].get('dropped_backlog_s'),
             'wall_s': time.perf_counter() - t0}
 
 
@@ -275,8 +276,8 @@ def main(argv=None):
               'model, servo model), separate processes, real time; the frame phase is '
               'whatever it is')
         print('| board | mode | filtered peak | unfiltered | RMS | ratio peak | ratio RMS | '
-              'in process, median phase |')
-        print('|---|---|---|---|---|---|---|---|')
+              'in process, median phase | sim time dropped s |')
+        print('|---|---|---|---|---|---|---|---|---|')
         for b in boards:
             off_wire = next((w for w in wire if w['board'] == b and w['mode'] == 'off'), None)
             for w in (w for w in wire if w['board'] == b):
@@ -286,7 +287,7 @@ def main(argv=None):
                 rr = off_wire['rms'] / w['rms'] if off_wire else math.nan
                 print(f"| {b} {BOARDS[b][0]} | {w['mode']} | {w['peak']:.1f} | "
                       f"{w['peak_unfiltered']:.1f} | {w['rms']:.1f} | {rp:.1f}x | {rr:.1f}x | "
-                      f'{inproc:.1f} |')
+                      f"{inproc:.1f} | {_fmt(w.get('dropped_backlog_s'), '.2f')} |")
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, 'robot_path.json'), 'w', encoding='utf-8') as f:
         json.dump({'runs': rows, 'table': table, 'steps': steps, 'wire': wire,

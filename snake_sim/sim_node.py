@@ -584,6 +584,10 @@ class SimNode(Node):
             'real_time': settings.real_time, 'sim_time_s': self.sim.time_s,
             'wall_time_s': wall, 'physics_steps': self.sim.step_count,
             'commands_received': self._received, 'commands_rejected': self._rejected,
+            # Real time: sim time skipped because the physics fell behind the wall clock by
+            # more than MAX_BACKLOG_S (the servos then jump to the board's targets): a run
+            # with any is not the real-time path it stands for.
+            'dropped_backlog_s': self._behind_s,
             'gait_reports': len(self._gait_reports),
             'command_extrapolation_s': settings.command_extrapolation_s,
             'lockstep_periods': self._lock.periods if lockstep else None,

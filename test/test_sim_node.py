@@ -185,3 +185,22 @@ def test_gait_node_drives_the_simulated_snake_forward(ros):
     assert ros.spin_until(lambda: odom, 5.0)
     x0 = odom[-1].pose.pose.position.x
     assert ros.spin_until(lambda: odom[-1].pose.pose.position.x - x0 > 0.3, 8.0)
+
+
+def test_the_report_says_how_much_sim_time_a_real_time_run_dropped(ros, tmp_path):
+    # A real-time run whose physics fell behind by more than MAX_BACKLOG_S skips sim time
+    # (the servos jump to the board's targets): report.json says so, so that a starved run
+    # is not taken for the real-time path it stands for.
+    import json
+    from rclpy.duration import Duration
+    report = tmp_path / 'report.json'
+    node = make_node(ros, real_time=True, report_path=str(report), report_warmup_s=0.0)
+    node._tick()
+    before = node._behind_s          # a slow start on a loaded machine may drop some too
+    node._wall0 = node._wall.now() - Duration(seconds=1.0)  # as if the process stalled 1 s
+    node._sim_at_wall0 = node.sim.time_s
+    node._tick()
+    node.write_report()
+    run = json.loads(report.read_text())['params']['run']
+    assert run['dropped_backlog_s'] == node._behind_s
+    assert 1.0 - sim_node.MAX_BACKLOG_S - 0.01 <= run['dropped_backlog_s'] - before <= 1.0
