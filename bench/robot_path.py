@@ -27,10 +27,12 @@ pulse period), and the servo model of that board's servo class (snake_sim.physic
 servo_model: deadband, resolution, backlash, loop lag, torque-speed line). Boards:
 ssc32 (115200 baud, HS-422 analogue servos), lx16a (115200, LX-16A bus servos), lsc (9600,
 HS-422), maestro (115200, HS-5645MG digital servos). The frame phase (when the link
-connects, against the gait's ticks) is swept over one frame period; off runs at phase 0.
+connects, against the gait's ticks) is swept over one frame period, and with it the phase
+of a PWM board's 20 ms output pulses against the gait's ticks (sweep_phases); off runs at
+phase 0.
 
 What only the simulation has here: sim time (the link is driven on the simulation's clock,
-not a thread), a set frame phase, and ground truth for the figures. --wire measures the
+not a thread), a set frame and pulse phase, and ground truth for the figures. --wire measures the
 robot's own path: gait_node, driver_node and sim_node as separate processes in real time,
 the driver's bytes on a pty to sim_node's board model (what hil.launch.py runs).
 
@@ -57,21 +59,40 @@ STEP_OMEGA = (1.25 * math.pi, math.pi)
 STEP_ALPHA = (math.radians(41.04), math.radians(30.0))
 
 
-def _overrides(board, phase_s):
+def _overrides(board, phase_s, pulse_phase_s=0.0):
     baud, servo = BOARDS[board]
     return (('actuation', board), ('actuation_phase_s', float(phase_s)),
-            ('actuation_baud', baud), ('servo_profile', servo))
+            ('actuation_baud', baud), ('servo_profile', servo),
+            ('actuation_pulse_phase_s', float(pulse_phase_s)))
+
+
+def sweep_phases(board, frame_period_s, n):
+    """
+    Return n (frame phase, pulse phase) pairs, s: the link's frames and the board's pulses.
+
+    The gait ticks at multiples of 20 ms from 0, and without a pulse phase a PWM board's
+    20 ms pulses started with them: only that one alignment was measured. The thesis gait's
+    period (1.6 s) is 80 pulse periods, so the pulse staircase is locked to the gait and its
+    alignment does not average out over cycles (ssc32 tuned, in process: 44 to 89 deg/s over
+    the pulse phase). Both phases are swept together over one period each, the pulse phase
+    in a different order (3 k mod n) so that the pairs cover both.
+    """
+    from snake_driver.boards import PULSE_PERIOD_S
+    pulse = PULSE_PERIOD_S.get(board) or 0.0
+    return [(frame_period_s * k / n, pulse * ((3 * k) % n) / n) for k in range(n)]
 
 
 def _one(job):
     from snake_sim.evaluation.pipeline import PipelineRun, run_in_process
-    board, mode, phase_s, warmup_s, measure_s, gait = job
+    board, mode, (phase_s, pulse_phase_s), warmup_s, measure_s, gait = job
     run = PipelineRun(mode=mode, profile='realistic', warmup_s=warmup_s, measure_s=measure_s,
-                      sim_overrides=_overrides(board, phase_s), gait_overrides=gait)
+                      sim_overrides=_overrides(board, phase_s, pulse_phase_s),
+                      gait_overrides=gait)
     t0 = time.perf_counter()
     m = run_in_process(run)
     y = m['head_yaw_rate_deg_s']
-    return {'board': board, 'mode': mode, 'phase_s': phase_s, 'peak': y['peak'],
+    return {'board': board, 'mode': mode, 'phase_s': phase_s, 'pulse_phase_s': pulse_phase_s,
+            'peak': y['peak'],
             'peak_unfiltered': y['peak_unfiltered'], 'rms': y['rms'],
             'speed_m_s': m['speed_m_s'], 'wall_s': time.perf_counter() - t0}
 
@@ -219,7 +240,7 @@ def main(argv=None):
         proto = make_protocol(b)
         period = frame_budget(proto, list(range(16)), 50.0, BOARDS[b][0])[0]
         for m in modes:
-            phases = [0.0] if m == 'off' else [period * k / a.phases for k in range(a.phases)]
+            phases = [(0.0, 0.0)] if m == 'off' else sweep_phases(b, period, a.phases)
             gait = (('feedback_harmonics', a.feedback_harmonics),) \
                 if a.feedback_harmonics and m == 'feedback' else ()
             jobs += [(b, m, ph, a.warmup_s, a.measure_s, gait) for ph in phases]

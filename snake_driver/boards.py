@@ -53,9 +53,10 @@ time the last reply byte would be on the host's side (the pty layer may write th
 or at once). baud=None (the default): no line time, a command takes effect at now_s (the
 driver tests' emulators). pulse_period_s set: the servo sees a new width only at the start
 of each pulse (multiples of the period, 20 ms on the SSC-32, the Maestro's default period
-and the LSC boards), so pulse_us gives the width of the last pulse started; None: the
-continuous width. Motion is kept as a short history of segments, so pulse_us for any time
-after the last reset is right even when a later command was already fed.
+and the LSC boards), so pulse_us gives the width of the last pulse started (the pulses
+start at pulse_phase_s + k periods, default 0); None: the continuous width. Motion is
+kept as a short history of segments, so pulse_us for any time after the last reset is right
+even when a later command was already fed.
 
 SimulatedBoard puts a board and a calibration (snake_driver.calibration) together for the
 simulation: feed(data, now_s) -> replies, and joint_targets(t_s) -> the joint angle (rad,
@@ -148,18 +149,27 @@ class Board:
     """What every board shares: the line timing, a byte buffer, logs and channels."""
 
     def __init__(self, channels: int, baud: int | None = None, latency_s: float = 0.0,
-                 pulse_period_s: float | None = None) -> None:
-        """Power up. baud None: no line time; pulse_period_s None: a continuous width."""
+                 pulse_period_s: float | None = None, pulse_phase_s: float = 0.0) -> None:
+        """
+        Power up. baud None: no line time; pulse_period_s None: a continuous width.
+
+        pulse_phase_s: when the pulses start, s (a pulse starts at pulse_phase_s + k
+        pulse_period_s): the controller's own pulse train, whose phase against the host's
+        clock is whatever it is on a robot.
+        """
         if baud is not None and baud <= 0:
             raise ValueError(f'baud must be > 0, got {baud}')
         if latency_s < 0.0 or not math.isfinite(latency_s):
             raise ValueError(f'latency_s must be a finite number >= 0, got {latency_s}')
         if pulse_period_s is not None and not pulse_period_s > 0.0:
             raise ValueError(f'pulse_period_s must be > 0, got {pulse_period_s}')
+        if not math.isfinite(pulse_phase_s):
+            raise ValueError(f'pulse_phase_s must be a finite number, got {pulse_phase_s}')
         self.n_channels = channels
         self.baud = baud
         self.latency_s = latency_s
         self.pulse_period_s = pulse_period_s
+        self.pulse_phase_s = float(pulse_phase_s)
         self.log: list[dict[str, typing.Any]] = []
         self.line_free_s = -math.inf
         self.reply_done_s = -math.inf
@@ -200,7 +210,14 @@ class Board:
     def _sample_s(self, t: float) -> float:
         if self.pulse_period_s is None:
             return t
-        return math.floor(t / self.pulse_period_s + 1e-9) * self.pulse_period_s
+        return self.pulse_start_s(t)
+
+    def pulse_start_s(self, t: float) -> float:
+        """Return when the last pulse started at t (s); t itself without a pulse period."""
+        if self.pulse_period_s is None:
+            return t
+        p, ph = self.pulse_period_s, self.pulse_phase_s
+        return math.floor((t - ph) / p + 1e-9) * p + ph
 
     def pulse_us(self, channel: int, now_s: float) -> float:
         """Return channel's output pulse (us) at now_s; 0.0 when it sends no pulses."""

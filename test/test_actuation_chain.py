@@ -283,3 +283,20 @@ def test_the_backlash_inverse_brings_the_servo_model_to_its_turning_points(name)
         assert s == pytest.approx(expected, abs=0.2)
     for s in short[True]:
         assert abs(s) < 0.15
+
+
+def test_the_in_process_board_takes_a_pulse_phase_and_its_targets_follow_it():
+    # The pipeline's board (run_episode's actuation_pulse_phase_s): its pulses start at the
+    # phase given, and the targets averaged over a physics step change at those edges.
+    from snake_sim.physics.actuation import make_actuation
+    act = make_actuation('ssc32', NAMES, 0.05, pulse_phase_s=0.007, step_s=0.001)
+    assert act.board.board.pulse_phase_s == 0.007
+    act.command(0.0, np.full(len(NAMES), 0.3))
+    act.targets(0.5)                      # the link has moved the joints there by now
+    act.command(0.5, np.zeros(len(NAMES)))
+    got = {round(t, 3): act.targets(t)[0][0] for t in np.arange(0.5, 0.62, 0.001)}
+    change = [t for t in sorted(got)[1:] if abs(got[t] - got[round(t - 0.001, 3)]) > 1e-6]
+    # Every change of the target lies on a pulse edge, 7 ms past a multiple of 20 ms (the
+    # step just before an edge takes part of it).
+    assert change and all(round((t + 0.001 - 0.007) % 0.02, 3) in (0.0, 0.001, 0.02)
+                          or round((t - 0.007) % 0.02, 3) in (0.0, 0.02) for t in change), change

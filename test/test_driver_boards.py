@@ -116,6 +116,21 @@ def test_pulse_period_holds_the_width_until_the_next_pulse():
     assert board.pulse_us(0, 0.120) == 1600.0
 
 
+def test_the_pulse_train_starts_at_its_own_phase():
+    # A board's 20 ms pulses start when its own clock says, not with the host's ticks: in
+    # the simulation they did start at 0 with the gait's 50 Hz ticks, the one alignment the
+    # in-process figures measured (the thesis gait's period is 80 pulses: it never changes).
+    board = boards.Ssc32Board(pulse_period_s=0.02, pulse_phase_s=0.005)
+    board.feed(b'#0P1500\r', 0.0)
+    board.feed(b'#0P1600\r', 0.101)
+    assert board.pulse_start_s(0.104) == pytest.approx(0.085)
+    assert board.pulse_us(0, 0.104) == 1500.0     # the pulse that began at 0.085 s
+    assert board.pulse_us(0, 0.105) == 1600.0     # the next began at 0.105 s
+    assert boards.Ssc32Board(pulse_period_s=0.02).pulse_us(0, 0.0) == 0.0
+    with pytest.raises(ValueError, match='pulse_phase_s'):
+        boards.Ssc32Board(pulse_period_s=0.02, pulse_phase_s=math.nan)
+
+
 def test_a_late_query_of_an_earlier_time_sees_the_earlier_motion():
     board = boards.Ssc32Board()
     board.feed(b'#0P1000\r', 0.0)

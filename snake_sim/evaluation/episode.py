@@ -103,7 +103,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 metrics_fn=None, pipeline=False,
                 command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None,
                 actuation='ideal', actuation_phase_s=0.0, actuation_baud=0,
-                actuation_servo_class='none', record_topics=False):
+                actuation_servo_class='none', record_topics=False,
+                actuation_pulse_phase_s=0.0):
     """
     Run the gait on the simulated snake for duration_s seconds of sim time.
 
@@ -128,7 +129,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     servos follow a command's velocity (sim_node's parameter); actuation, actuation_phase_s,
     actuation_baud, actuation_servo_class: the command path (sim_node's parameters: 'ideal',
     or a board through the driver's chain and link, its frames at actuation_phase_s, the
-    servo class its chain compensates). record_topics: keep what
+    servo class its chain compensates); actuation_pulse_phase_s: when a PWM board's output
+    pulses start (s; the gait ticks at multiples of its period). record_topics: keep what
     gait_node and sim_node would publish, at their rates (result.topics, for a rosbag2).
     Raises ValueError for bad arguments.
     """
@@ -165,7 +167,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
         if pipeline:
             follower = make_actuation(actuation, sim.joint_names, command_extrapolation_s,
                                       phase_s=actuation_phase_s, baud=actuation_baud,
-                                      step_s=sp.dt_s, servo_class=actuation_servo_class)
+                                      step_s=sp.dt_s, servo_class=actuation_servo_class,
+                                      pulse_phase_s=actuation_pulse_phase_s)
             tick = _PipelineTick(sim, gen, gait_params, cmd_rate, follower)
             timing = getattr(follower, 'timing', None)
             if timing is not None:

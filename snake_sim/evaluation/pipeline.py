@@ -337,7 +337,8 @@ def run_in_process(run):
     node = dict(run.sim_overrides)
     extrapolation = node.get('command_extrapolation_s', 0.05)
     actuation = {k: node[k] for k in ('actuation', 'actuation_phase_s', 'actuation_baud',
-                                      'actuation_servo_class') if k in node}
+                                      'actuation_servo_class', 'actuation_pulse_phase_s')
+                 if k in node}
 
     def metrics(series, frames, frame_times):
         return metrics_after_warmup(series, run.warmup_s, sp.body_length_m,

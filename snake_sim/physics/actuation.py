@@ -28,11 +28,11 @@ the baud rate to the board model (snake_driver.boards), which interpolates its m
 the controller does and gives each servo's pulse, mapped back to an angle through the
 calibration. The servo model (snake_sim.physics.servo_model) then moves the joints.
 
-What only the simulation has here: the board and the line never fail, and the frames'
-phase against the gait's ticks is set (phase_s), where on the robot it is whatever it is.
+What only the simulation has here: the board and the line never fail, and the frames' and
+the output pulses' phases against the gait's ticks are set (phase_s, pulse_phase_s), where
+on the robot they are whatever they are.
 """
 
-import math
 import typing
 
 import numpy as np
@@ -112,7 +112,9 @@ class BoardActuation:
     chain's window past the lead), query_rate_hz, readback: driver_node's parameters (None:
     its defaults); phase_s: when the link connects (and so the phase of its frames against
     the gait's ticks), sim time; step_s: the physics step; servo: the servo class the
-    driver is told it drives (its compensation, driver_node's servo_class; None: none).
+    driver is told it drives (its compensation, driver_node's servo_class; None: none);
+    pulse_phase_s: when the board's output pulses start (a PWM board's pulse train, whose
+    phase against the gait's ticks is whatever it is on the robot), sim time.
     The same interface as ActuationChain: command(), targets(), hold(), active; and
     timing, what driver_node publishes on actuation/timing.
     """
@@ -121,7 +123,7 @@ class BoardActuation:
                  frame_rate_hz: float | None = None, extrapolation_s: float | None = None,
                  phase_s: float = 0.0, query_rate_hz: float | None = None,
                  readback: bool | None = None, step_s: float = 1.0 / 240.0,
-                 servo: ServoProfile | None = None) -> None:
+                 servo: ServoProfile | None = None, pulse_phase_s: float = 0.0) -> None:
         """Build the chain, the link and the board; the link connects at phase_s."""
         from snake_driver.node_settings import DriverSettings
         drv = DriverSettings()        # None: as driver_node runs by default
@@ -133,7 +135,8 @@ class BoardActuation:
         proto = make_protocol(protocol)
         baud = int(baud) or proto.default_baud
         self.calibration = calibration
-        self.board = SimulatedBoard(protocol, calibration, baud=baud)
+        self.board = SimulatedBoard(protocol, calibration, baud=baud,
+                                    pulse_phase_s=float(pulse_phase_s))
         self._t = 0.0
         self.line = SimulatedLine(self.board, self._now)
         config = LinkConfig(port='sim', baud=baud, frame_rate_hz=frame_rate_hz,
@@ -216,7 +219,7 @@ class BoardActuation:
         a = np.asarray(self.board.joint_targets(t_s), dtype=float)
         b = np.asarray(self.board.joint_targets(t1), dtype=float)
         if self._pulse_period_s > 0.0:
-            edge = math.floor(t1 / self._pulse_period_s + 1e-9) * self._pulse_period_s
+            edge = self.board.board.pulse_start_s(t1)
             before = min(max((edge - t_s) / self.step_s, 0.0), 1.0) if edge > t_s else 1.0
         else:
             before = 0.5                 # a moving width is linear over a step
@@ -229,7 +232,8 @@ class BoardActuation:
 def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s: float,
                    phase_s: float = 0.0, baud: int = 0, calibration_file: str = '',
                    frame_rate_hz: float | None = None,
-                   step_s: float = 1.0 / 240.0, servo_class: str = 'none') -> typing.Any:
+                   step_s: float = 1.0 / 240.0, servo_class: str = 'none',
+                   pulse_phase_s: float = 0.0) -> typing.Any:
     """
     Return the command path of a simulation: 'ideal' or a board's name.
 
@@ -238,7 +242,7 @@ def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s
     packaged calibration for the seed robot (driver_node's default) unless
     calibration_file names one; step_s: the physics step (s); servo_class: the servo class
     the driver's chain compensates, as driver_node's servo_class ('none': no compensation;
-    SimParams.actuation_servo_class).
+    SimParams.actuation_servo_class); pulse_phase_s: when a PWM board's pulses start (s).
     """
     from snake_common.validation import one_of
     one_of('actuation', name, ACTUATIONS)
@@ -251,4 +255,5 @@ def make_actuation(name: str, joint_names: typing.Sequence[str], extrapolation_s
     return BoardActuation(name, load_calibration(path, joint_names), baud=baud,
                           frame_rate_hz=frame_rate_hz, extrapolation_s=extrapolation_s,
                           phase_s=phase_s, step_s=step_s,
-                          servo=None if servo_class == 'none' else profile(servo_class))
+                          servo=None if servo_class == 'none' else profile(servo_class),
+                          pulse_phase_s=pulse_phase_s)
