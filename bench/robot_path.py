@@ -16,7 +16,7 @@
 The head correction through the robot's actuation chain, in process, at ten frame phases.
 
     .venv/bin/python bench/robot_path.py [--boards ssc32,lx16a,lsc] [--phases 10]
-        [--modes off,tuned,feedback] [--warmup-s 20] [--measure-s 8] [--jobs 2]
+        [--modes off,tuned,tuned-board,feedback] [--warmup-s 20] [--measure-s 8] [--jobs 2]
         [--steps] [--wire [--only-wire]] [--out bench_out/robot_path]
 
 Path: the in-process pipeline (gait loop at 50 Hz, the realistic head IMU) with the
@@ -59,6 +59,26 @@ STEP_OMEGA = (1.25 * math.pi, math.pi)
 STEP_ALPHA = (math.radians(41.04), math.radians(30.0))
 
 
+# A table tuned through the board's own path and servos (snake-tune --actuation BOARD):
+# the mode 'tuned-board' is the tuned mode with it (docs/gait.md, "Tuning your own robot").
+BOARD_TABLES = {'ssc32': 'head_correction_tables/n9_kn1_ssc32_hs422.yaml'}
+
+
+def _mode_of(mode):
+    """Return the gait_node mode a bench mode runs ('tuned-board' is 'tuned')."""
+    return 'tuned' if mode == 'tuned-board' else mode
+
+
+def _gait_of(board, mode, feedback_harmonics=0):
+    """Return the gait overrides of a bench mode on board."""
+    if mode == 'tuned-board':
+        from snake_common.resources import config_path
+        return (('correction_table', config_path(BOARD_TABLES[board])),)
+    if feedback_harmonics and mode == 'feedback':
+        return (('feedback_harmonics', feedback_harmonics),)
+    return ()
+
+
 def _overrides(board, phase_s, pulse_phase_s=0.0):
     baud, servo = BOARDS[board]
     return (('actuation', board), ('actuation_phase_s', float(phase_s)),
@@ -85,7 +105,8 @@ def sweep_phases(board, frame_period_s, n):
 def _one(job):
     from snake_sim.evaluation.pipeline import PipelineRun, run_in_process
     board, mode, (phase_s, pulse_phase_s), warmup_s, measure_s, gait = job
-    run = PipelineRun(mode=mode, profile='realistic', warmup_s=warmup_s, measure_s=measure_s,
+    run = PipelineRun(mode=_mode_of(mode), profile='realistic', warmup_s=warmup_s,
+                      measure_s=measure_s,
                       sim_overrides=_overrides(board, phase_s, pulse_phase_s),
                       gait_overrides=gait)
     t0 = time.perf_counter()
@@ -101,9 +122,10 @@ def _wire(job):
     from snake_sim.evaluation.pipeline import PipelineRun, run_nodes
     board, mode, warmup_s, measure_s, out, domain = job
     baud, servo = BOARDS[board]
-    run = PipelineRun(mode=mode, profile='realistic', clock='real_time', warmup_s=warmup_s,
-                      measure_s=measure_s, wire=board, wire_baud=baud,
-                      sim_overrides=(('servo_profile', servo),))
+    run = PipelineRun(mode=_mode_of(mode), profile='realistic', clock='real_time',
+                      warmup_s=warmup_s, measure_s=measure_s, wire=board, wire_baud=baud,
+                      sim_overrides=(('servo_profile', servo),),
+                      gait_overrides=_gait_of(board, mode))
     t0 = time.perf_counter()
     rep = run_nodes(run, os.path.join(out, 'wire', f'{board}-{mode}'), domain_id=domain)
     y = rep['head_yaw_rate_deg_s']
@@ -241,8 +263,9 @@ def main(argv=None):
         period = frame_budget(proto, list(range(16)), 50.0, BOARDS[b][0])[0]
         for m in modes:
             phases = [(0.0, 0.0)] if m == 'off' else sweep_phases(b, period, a.phases)
-            gait = (('feedback_harmonics', a.feedback_harmonics),) \
-                if a.feedback_harmonics and m == 'feedback' else ()
+            if m == 'tuned-board' and b not in BOARD_TABLES:
+                continue
+            gait = _gait_of(b, m, a.feedback_harmonics)
             jobs += [(b, m, ph, a.warmup_s, a.measure_s, gait) for ph in phases]
     t0 = time.perf_counter()
     rows = [] if a.only_wire else _pool(jobs, _one, a.jobs)
@@ -292,7 +315,8 @@ def main(argv=None):
     if a.wire:
         # One run at a time: real time needs the cores (each run has its own domain).
         wire = [_wire((b, m, a.warmup_s, a.measure_s, a.out, a.domain_id + i))
-                for i, (b, m) in enumerate((b, m) for b in boards for m in modes)]
+                for i, (b, m) in enumerate((b, m) for b in boards for m in modes
+                                           if m != 'tuned-board' or b in BOARD_TABLES)]
         print('\n# through the wire: gait_node -> driver_node -> pty -> sim_node (board '
               'model, servo model), separate processes, real time; the frame phase is '
               'whatever it is')
@@ -336,7 +360,11 @@ def _write_docs(path, data):
         'such sensor): "peak" after a 10 Hz zero-phase low-pass, "unfiltered" the raw peak, '
         'RMS of the filtered rate; x = off / this on the same path. Each board drives the '
         'servo model of its servo class (snake_sim/physics/servo_model.py, docs/hardware.md: '
-        'deadband, resolution, backlash, loop lag, the torque-speed line).', '',
+        'deadband, resolution, backlash, loop lag, the torque-speed line). "tuned" uses the '
+        "packaged table (tuned on the simulation's ideal path and servo); \"tuned-board\" "
+        "the board's own table, tuned through this path and these servos (snake-tune "
+        '--pipeline --actuation BOARD --sim servo_profile=SERVO: config/'
+        'head_correction_tables/n9_kn1_ssc32_hs422.yaml).', '',
         '## In process, at ten frame phases', '',
         "The driver's own ActuationChain and ServoLink (stamped commands, the time each frame "
         'acts, quantisation, calibration limits) write their bytes to the board model '
