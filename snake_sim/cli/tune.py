@@ -52,7 +52,6 @@ from snake_gait import serpenoid
 from snake_gait.adaptive import CorrectionTable, TABLE_NAME
 from snake_gait.correction_tables import read_table
 from snake_gait.params import GaitParams
-from snake_sim.physics.params import ACTUATIONS
 from snake_sim.tuning import tune
 import yaml
 
@@ -103,6 +102,9 @@ _DEGREE_OPTIONS = {'alpha': 'alpha (from --alpha-deg, --winding-deg or --alphas-
 
 
 def build_parser():
+    # Imported here, not at the top: spawned tuning workers import this module first, and
+    # every import there widens the window in which a Ctrl-C can reach a half-started worker.
+    from snake_sim.physics.params import ACTUATIONS
     ap = ArgumentParser(prog='snake-tune', description=__doc__.split('\n')[1],
                         formatter_class=argparse.RawDescriptionHelpFormatter,
                         epilog='\n'.join(__doc__.split('\n')[2:]))
