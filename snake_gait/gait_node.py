@@ -23,8 +23,9 @@ forward_command_topic (positions) and forward_velocity_topic (velocities) and
 trajectory_msgs/JointTrajectory on trajectory_topic, in the joint order of controller_joints
 (docs/gait.md, "ros2_control"). With controller_manager set it asks that controller_manager
 whether forward_command_topic's controller (else trajectory_topic's) is active; while it is
-not (a posture move of another controller), those topics are silent and the gait resumes from
-joint_states at the servo speed (docs/ros2_control.md). The logic is in snake_gait.loop (and
+not (a posture move of another controller), those topics are silent; when it is active again
+the stream holds where joint_states has the joints, then fades into the gait on a plan fixed
+in time (snake_gait.ros2_control.Fade; docs/ros2_control.md). The logic is in snake_gait.loop (and
 the generator it drives); this node only wires it up.
 """
 
@@ -49,8 +50,8 @@ from snake_gait.messages import gait_state, joint_commands, rclpy_types
 from snake_gait.messages import STATE_NAMES  # noqa: F401 - gait/state's names, as before
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.params import GaitParams
-from snake_gait.ros2_control import controller_order, reorder, stream_segment
-from snake_gait.ros2_control import STREAM_TICKS
+from snake_gait.ros2_control import controller_order, Fade, reorder, resume_fade
+from snake_gait.ros2_control import stream_segment
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -71,6 +72,7 @@ class GaitNode(Node):
     # Set by _init_controller_watch (ros2_control: is the forward controller active?).
     _resume_pending: bool
     _joints_now: np.ndarray | None
+    _fade: Fade | None
 
     def __init__(self, **kwargs):
         super().__init__('gait_node', **kwargs)
@@ -184,14 +186,24 @@ class GaitNode(Node):
     # Output -----------------------------------------------------------------------------
     def _tick(self):
         now = self.get_clock().now()
-        if self._resume_pending and self._joints_now is not None:
-            # Not followed (another controller moves the joints), or the first tick after:
-            # start from where the joints are, reached the gait's pose at the servo speed.
-            self._loop.gen.resume_from(self._joints_now)
-            self._resume_pending = not self._ctrl_active
         tick = self._loop.tick(now.nanoseconds)
         self._log(tick.log)
-        out = tick.output
+        # The gait as computed (the generator runs on, followed or not), for the segments.
+        raw = out = tick.output
+        now_s = now.nanoseconds * 1e-9
+        if self._ctrl_active and self._resume_pending and self._joints_now is not None:
+            # The first tick with the controller back (another one moved the joints): from
+            # where the joints are, on a plan fixed now (held, then faded into the gait).
+            p = self._params
+            self._fade = resume_fade(self._joints_now, now_s, p.joint_limit_rad,
+                                     p.servo_max_speed_rad_s)
+            self._resume_pending = False
+        if self._fade is not None:
+            if self._fade.done(now_s):
+                self._fade = None
+            else:
+                pos, vel = self._fade.apply(now_s, out.positions, out.velocities)
+                out = out._replace(positions=np.array(pos), velocities=np.array(vel))
 
         # snake_gait.messages builds both, for this node and for snake-sim's bags. Checked at
         # the boundary: a non-finite value is never published (one line says so).
@@ -199,7 +211,7 @@ class GaitNode(Node):
         state = gait_state(self._types, now.nanoseconds, out)
         if self._outputs.finite('joint_commands', msg.name, msg.position, msg.velocity):
             self._pub_cmd.publish(msg)
-            self._publish_ros2_control(msg)
+            self._publish_ros2_control(msg, raw)
         if self._outputs.finite('gait/state', state.name, state.position):
             self._pub_state.publish(state)
 
@@ -230,7 +242,7 @@ class GaitNode(Node):
             if topic:
                 self._ctrl_pubs[key] = self.create_publisher(msg_type, topic, reliable)
 
-    def _publish_ros2_control(self, cmd):
+    def _publish_ros2_control(self, cmd, raw):
         if not self._ctrl_pubs:
             return
         order = self._ctrl_order
@@ -247,14 +259,15 @@ class GaitNode(Node):
                 pub.publish(Float64MultiArray(data=positions))
         pub = self._ctrl_pubs.get('trajectory_topic')
         if pub is not None and self._ctrl_active:
-            pub.publish(self._trajectory(cmd, order))
+            pub.publish(self._trajectory(cmd, raw, order))
 
-    def _trajectory(self, cmd, order):
+    def _trajectory(self, cmd, raw, order):
         # One tick's segment, streamed: the controller samples it at every update, so what
         # leaves an update is the gait's target for that update (stream_segment), stamped
-        # late by the controller's one-update lead.
+        # late by the controller's one-update lead. Built from the gait as computed (raw):
+        # a resume's fade (cmd is faded) is applied to every point.
         period_s = 1.0 / self._settings.rate_hz
-        vel = reorder(cmd.velocity, order)
+        vel = reorder(raw.velocities, order)
         tick_ns = cmd.header.stamp.sec * 10**9 + cmd.header.stamp.nanosec
         acc = None
         previous = self._last_stream
@@ -263,19 +276,22 @@ class GaitNode(Node):
             gap_s = (tick_ns - previous[0]) * 1e-9
             acc = [(v - u) / gap_s for v, u in zip(vel, previous[1])]
         self._last_stream = (tick_ns, vel)
-        now, ahead = stream_segment(reorder(cmd.position, order), vel, period_s,
-                                    self._params.joint_limit_rad, acc,
-                                    self._params.servo_max_speed_rad_s)
+        fade = self._fade
+        if fade is not None:
+            fade = fade._replace(hold=tuple(fade.hold[i] for i in order))
+        points = stream_segment(reorder(raw.positions, order), vel, period_s,
+                                self._params.joint_limit_rad, acc,
+                                self._params.servo_max_speed_rad_s, tick_ns * 1e-9, fade)
         traj = JointTrajectory()
         stamp_ns = tick_ns + int(round(self._settings.trajectory_stamp_offset_s * 1e9))
         if cmd.header.stamp.sec or cmd.header.stamp.nanosec:   # 0: "now" to the controller
             traj.header.stamp.sec, traj.header.stamp.nanosec = divmod(stamp_ns, 10**9)
         traj.joint_names = [cmd.name[i] for i in order]
-        horizon_ns = int(round(STREAM_TICKS * 1e9 / self._settings.rate_hz))
-        first = JointTrajectoryPoint(positions=now[0], velocities=now[1])
-        last = JointTrajectoryPoint(positions=ahead[0], velocities=ahead[1])
-        last.time_from_start.sec, last.time_from_start.nanosec = divmod(horizon_ns, 10**9)
-        traj.points = [first, last]
+        for t_s, pos, vel in points:
+            point = JointTrajectoryPoint(positions=pos, velocities=vel)
+            point.time_from_start.sec, point.time_from_start.nanosec = divmod(
+                int(round(t_s * 1e9)), 10**9)
+            traj.points.append(point)
         return traj
 
     # Is the forward controller active? (controller_manager set) ---------------------------
@@ -283,6 +299,7 @@ class GaitNode(Node):
         self._ctrl_active = True          # without controller_manager: always publish
         self._resume_pending = False
         self._joints_now = None
+        self._fade = None
         self._cm_future = None
         self._cm_sent = 0.0
         cm = self._settings.controller_manager.strip()
@@ -349,11 +366,13 @@ class GaitNode(Node):
             return
         self._ctrl_active = active
         if active:
-            self.get_logger().info(f'{name} is active: the gait resumes from joint_states')
+            self.get_logger().info(f'{name} is active: the stream resumes from joint_states, '
+                                   'held, then faded into the gait')
         else:
             self._resume_pending = True
-            self.get_logger().info(f'{name} is not active: forward commands paused, the gait '
-                                   'follows joint_states')
+            self._fade = None
+            self.get_logger().info(f'{name} is not active: its stream paused; it resumes from '
+                                   'joint_states')
 
 
 def imu_reading(msg: Imu) -> tuple[int, int, tuple[float, float, float, float] | None, float]:

@@ -61,8 +61,8 @@ class GaitNodeSettings:
     controller_manager: str = field(
         '', 'ros2_control: the controller_manager to ask (list_controllers, 5 Hz) whether '
         "forward_command_topic's controller (else trajectory_topic's) is active; while it is "
-        'not, those topics are silent and the gait resumes from joint_states at the servo '
-        'speed',
+        'not, those topics are silent; then they hold where joint_states has the joints and '
+        'fade into the gait',
         note="'' = always publish", read_only=True)
     controller_joints: tuple = field(
         (), 'ros2_control: the joints of the controller, in its order (its `joints` '

@@ -23,8 +23,61 @@ controller_order maps the gait's joints to the order the controller is configure
 """
 
 import math
+import typing
 
-STREAM_TICKS = 2   # a streamed segment reaches this many gait ticks ahead
+STREAM_TICKS = 2        # the streamed segment's points lie this many gait ticks apart
+STREAM_HORIZON_S = 0.5  # and reach this far (s) past the tick (see stream_segment)
+RESUME_DELAY_S = 0.2    # a resumed stream holds where the joints are this long (s), then
+#                         fades into the gait (Fade)
+
+
+class Fade(typing.NamedTuple):
+    """
+    The stream's way back into the gait after its controller was switched out (resuming).
+
+    hold (rad, one per joint in the stream's order): where the joints are, which the
+    controller holds on activation. Until start_s (s, node clock) the stream is hold; then it
+    moves from hold to the gait over duration_s along a smoothstep weight (no speed at either
+    end), hold + (gait - hold) w. The plan is fixed in time when the resume begins, so every
+    segment describes the same motion: a controller that takes a segment late (a loaded
+    machine) finds it where the last one had it, never a step (docs/ros2_control.md).
+    """
+
+    hold: tuple[float, ...]
+    start_s: float
+    duration_s: float
+
+    def weight(self, t_s):
+        """Return (w, dw/dt) at t_s (s, node clock): 0 before start_s, 1 once faded in."""
+        x = (t_s - self.start_s) / self.duration_s
+        if x <= 0.0:
+            return 0.0, 0.0
+        if x >= 1.0:
+            return 1.0, 0.0
+        return x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x) / self.duration_s
+
+    def apply(self, t_s, positions, velocities):
+        """Return (positions, velocities) of the stream at t_s, the gait's at t_s given."""
+        w, dw = self.weight(t_s)
+        return ([h + (p - h) * w for h, p in zip(self.hold, positions)],
+                [v * w + (p - h) * dw for h, p, v in zip(self.hold, positions, velocities)])
+
+    def done(self, t_s):
+        """Return True once the stream is the gait's again (t_s past the fade)."""
+        return t_s >= self.start_s + self.duration_s
+
+
+def resume_fade(hold, now_s, limit_rad, max_speed_rad_s):
+    """
+    Return the Fade for a stream that resumes at now_s (s) with the joints at hold (rad).
+
+    It holds for RESUME_DELAY_S, then fades in over a time long enough that the fade itself
+    moves no joint faster than half of max_speed_rad_s, wherever the gait's pose is within
+    +-limit_rad (the smoothstep's steepest slope is 1.5 / duration).
+    """
+    reach = max(abs(float(h)) for h in hold) + float(limit_rad)
+    duration_s = max(0.2, 3.0 * reach / float(max_speed_rad_s))
+    return Fade(tuple(float(h) for h in hold), now_s + RESUME_DELAY_S, duration_s)
 
 
 def controller_order(controller_joints, gait_joints):
@@ -55,37 +108,49 @@ def reorder(values, order):
 
 
 def stream_segment(positions, velocities, period_s, limit_rad, accelerations=None,
-                   max_speed_rad_s=math.inf):
+                   max_speed_rad_s=math.inf, tick_s=0.0, fade=None):
     """
-    Return the two points (positions, velocities) of one tick's streamed trajectory segment.
+    Return the points [(t s, positions, velocities)] of one tick's streamed trajectory segment.
 
-    The first is the tick's targets at the tick; the second STREAM_TICKS periods (s) on, along
-    the tick's velocities (rad/s) and accelerations (rad/s^2, from the last two ticks; None:
-    a straight line), as the robot's actuation chain extrapolates a command: a
-    joint_trajectory_controller that samples the segment (a cubic through the two points
-    and their velocities, which holds a parabola exactly) at its own update sends the gait's
-    target for that update, not a tick-old one. Where the curve would leave +-limit_rad the
-    second point stops at the limit with velocity 0. No velocity and no move to the second
-    point is faster than max_speed_rad_s (the servo's): where the gait's slew limit holds
-    the positions back (resuming from where the joints are), the controller's curve between
-    the points must not run ahead at the gait's own speed.
+    The first (t = 0) is the tick's targets at the tick; the others every STREAM_TICKS periods
+    (s) on, to STREAM_HORIZON_S, along the tick's velocities (rad/s) and accelerations
+    (rad/s^2, from the last two ticks; None: a straight line), as the robot's actuation chain
+    extrapolates a command: a joint_trajectory_controller that samples the segment (cubics
+    through the points and their velocities, which hold a parabola exactly) at its own update
+    sends the gait's target for that update, not a tick-old one. The segment reaches far
+    ahead because the controller refuses a segment that ends before it arrives and holds the
+    last point of the one before: a tick late by more than the segment's reach (a loaded
+    machine) would then freeze the joints, and the next segment would jump them to where
+    the gait has gone meanwhile. Where the curve would leave +-limit_rad a point stops at the
+    limit with velocity 0. No velocity and no move from the first point is faster than
+    max_speed_rad_s (the servo's). fade (a Fade, resuming; tick_s is the tick's time on its
+    clock) takes every point from the joints' hold into the gait as planned.
     """
-    horizon_s = STREAM_TICKS * period_s
     acc = [0.0] * len(positions) if accelerations is None else accelerations
-    ahead, ahead_v = [], []
     vmax = float(max_speed_rad_s)
+    step_s = STREAM_TICKS * period_s
+    n = max(1, int(math.ceil(STREAM_HORIZON_S / step_s - 1e-9)))
     now_v = [max(-vmax, min(vmax, float(v))) for v in velocities]
-    for p, v, a in zip(positions, now_v, acc):
-        q = float(p) + (v + 0.5 * float(a) * horizon_s) * horizon_s
-        w = max(-vmax, min(vmax, v + float(a) * horizon_s))
-        reach = vmax * horizon_s
-        if abs(q - float(p)) > reach:
-            q = float(p) + math.copysign(reach, q - float(p))
-        if abs(q) > limit_rad:
-            q, w = max(-limit_rad, min(limit_rad, q)), 0.0
-        ahead.append(q)
-        ahead_v.append(w)
-    return (list(map(float, positions)), now_v), (ahead, ahead_v)
+    points = []
+    for k in range(n + 1):
+        t = k * step_s
+        pos, vel = [], []
+        for p, v, a in zip(positions, now_v, acc):
+            p = float(p)
+            q = p + (v + 0.5 * float(a) * t) * t
+            w = max(-vmax, min(vmax, v + float(a) * t))
+            reach = vmax * t
+            if abs(q - p) > reach:
+                q = p + math.copysign(reach, q - p)
+            if abs(q) > limit_rad:
+                q, w = max(-limit_rad, min(limit_rad, q)), 0.0
+            pos.append(q)
+            vel.append(w)
+        if fade is not None:
+            pos, vel = fade.apply(tick_s + t, pos, vel)
+            vel = [max(-vmax, min(vmax, v)) for v in vel]
+        points.append((t, pos, vel))
+    return points
 
 
 def stream_error(tick_s, tick, sent_s, sent):

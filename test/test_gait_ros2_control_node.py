@@ -21,6 +21,7 @@ controller_joints; both are off until a topic is set, also live.
 """
 
 import math
+import time
 
 import pytest
 
@@ -31,7 +32,8 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from snake_gait.commands import default_cmd_vel_gains  # noqa: E402
 from snake_gait.gait_node import GaitNode  # noqa: E402
 from snake_gait.ros2_control import controller_order, stream_error  # noqa: E402
-from snake_gait.ros2_control import stream_segment  # noqa: E402
+from snake_gait.ros2_control import resume_fade, stream_segment  # noqa: E402
+from snake_gait.ros2_control import STREAM_HORIZON_S  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
@@ -68,9 +70,12 @@ def test_off_by_default_then_both_shapes_in_controller_order(ros):
     pos = dict(zip(cmd.name, cmd.position))
     vel = dict(zip(cmd.name, cmd.velocity))
     assert t.joint_names == ORDER
-    # A segment: the tick's targets now, and two ticks on along their velocities.
-    first, last = t.points
+    # A segment: the tick's targets now, then every two ticks on along their velocities, to
+    # STREAM_HORIZON_S.
+    first, last = t.points[:2]
     assert (first.time_from_start.sec, first.time_from_start.nanosec) == (0, 0)
+    end = t.points[-1].time_from_start
+    assert end.sec + end.nanosec * 1e-9 >= STREAM_HORIZON_S
     assert list(first.positions) == pytest.approx([pos[n] for n in ORDER])
     assert list(first.velocities) == pytest.approx([vel[n] for n in ORDER])
     assert any(abs(v) > 0.05 for v in first.velocities)
@@ -94,21 +99,162 @@ def test_off_by_default_then_both_shapes_in_controller_order(ros):
 
 
 def test_a_streamed_segment_stops_at_the_joint_limit():
-    now, ahead = stream_segment([0.5, 1.5, -1.5], [1.0, 2.0, -2.0], 0.02, 1.5708)
-    assert now == ([0.5, 1.5, -1.5], [1.0, 2.0, -2.0])
-    assert ahead[0] == pytest.approx([0.54, 1.5708, -1.5708])
-    assert ahead[1] == [1.0, 0.0, 0.0]       # held at the limit, not driven past it
-    # A parabola: p + v t + a t^2 / 2 at t = 40 ms, velocity v + a t.
-    _now, ahead = stream_segment([0.5], [1.0], 0.02, 1.5708, accelerations=[-10.0])
-    assert ahead[0] == pytest.approx([0.5 + 0.04 - 0.5 * 10.0 * 0.04**2])
-    assert ahead[1] == pytest.approx([1.0 - 0.4])
+    points = stream_segment([0.5, 1.5, -1.5], [1.0, 2.0, -2.0], 0.02, 1.5708)
+    assert points[0] == (0.0, [0.5, 1.5, -1.5], [1.0, 2.0, -2.0])
+    t, ahead, ahead_v = points[1]
+    assert t == pytest.approx(0.04)
+    assert ahead == pytest.approx([0.54, 1.5708, -1.5708])
+    assert ahead_v == [1.0, 0.0, 0.0]       # held at the limit, not driven past it
+    # Every two ticks on, as far as STREAM_HORIZON_S.
+    assert [p[0] for p in points] == pytest.approx([0.04 * k for k in range(len(points))])
+    assert points[-1][0] >= STREAM_HORIZON_S > points[-2][0]
+    # A parabola: p + v t + a t^2 / 2, velocity v + a t.
+    for t, pos, vel in stream_segment([0.5], [1.0], 0.02, 1.5708, accelerations=[-10.0]):
+        assert pos == pytest.approx([0.5 + t - 0.5 * 10.0 * t**2])
+        assert vel == pytest.approx([1.0 - 10.0 * t])
     # Nothing faster than the servo: a velocity (or a curvature) the slew-limited positions
-    # do not follow (resuming) leaves the segment at the servo's speed.
-    now, ahead = stream_segment([0.0, 0.0], [9.0, 1.0], 0.02, 1.5708,
-                                accelerations=[0.0, 500.0], max_speed_rad_s=6.0)
-    assert now[1] == [6.0, 1.0]
-    assert ahead[0] == pytest.approx([0.24, 0.24])
-    assert ahead[1] == pytest.approx([6.0, 6.0])
+    # do not follow leaves the segment at the servo's speed.
+    points = stream_segment([0.0, 0.0], [9.0, 1.0], 0.02, 1.5708,
+                            accelerations=[0.0, 500.0], max_speed_rad_s=6.0)
+    assert points[0][2] == [6.0, 1.0]
+    assert points[1][1] == pytest.approx([0.24, 0.24])
+    assert points[1][2] == pytest.approx([6.0, 6.0])
+
+
+def test_a_resumed_stream_holds_then_fades_into_the_gait_on_a_fixed_plan():
+    fade = resume_fade([0.1, -0.2], 10.0, 1.5708, 6.0)
+    assert fade.start_s == pytest.approx(10.2)
+    # Long enough that the fade alone moves no joint faster than half the servo speed,
+    # wherever the gait's pose is within the limit.
+    assert 1.5 * (0.2 + 1.5708) / fade.duration_s <= 3.0 + 1e-9
+    gait, gait_v = [1.0, 1.0], [0.5, -0.5]
+    assert fade.apply(10.1, gait, gait_v) == ([0.1, -0.2], [0.0, 0.0])
+    mid = fade.start_s + fade.duration_s / 2
+    pos, _vel = fade.apply(mid, gait, gait_v)
+    assert pos == pytest.approx([0.55, 0.4])
+    assert fade.apply(fade.start_s + fade.duration_s, gait, gait_v) == (gait, gait_v)
+    assert not fade.done(mid) and fade.done(fade.start_s + fade.duration_s)
+    # A segment's points follow the same plan, whichever tick builds it.
+    for tick_s in (10.0, 10.3, 10.6):
+        for t, pos, _vel in stream_segment([1.0], [0.0], 0.02, 1.5708, tick_s=tick_s,
+                                           fade=fade._replace(hold=(0.1,))):
+            assert pos == pytest.approx([fade.apply(tick_s + t, [1.0], [0.0])[0][0]])
+
+
+def _stamp_s(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def _sample(points, t_s, before):
+    # joint_trajectory_controller's sampling (splines): cubics through the points and their
+    # velocities; before the first point from `before` (its state when it took the segment);
+    # the last point held past the end.
+    def hermite(t0, p0, v0, t1, p1, v1, t):
+        h = t1 - t0
+        s = (t - t0) / h
+        return [a * (2 * s**3 - 3 * s**2 + 1) + u * h * (s**3 - 2 * s**2 + s)
+                + b * (-2 * s**3 + 3 * s**2) + w * h * (s**3 - s**2)
+                for a, u, b, w in zip(p0, v0, p1, v1)]
+    if t_s < points[0][0]:
+        return hermite(*before, *points[0], t_s)
+    for a, b in zip(points, points[1:]):
+        if a[0] <= t_s < b[0]:
+            return hermite(*a, *b, t_s)
+    return list(points[-1][1])
+
+
+def _jtc_commands(segments, late_s, hold, update_s=0.01):
+    """
+    Return [(t s, command)] of a joint_trajectory_controller fed segments, one per update.
+
+    segments: [(stamp s, [(t s, positions, velocities)])], each arriving late_s(tick s) after
+    its tick (stamp - update_s); one that ends before it arrives is refused (Jazzy's
+    validate_trajectory_msg), the newest taken otherwise; until the first, it holds hold. Each
+    update sends the taken segment one update ahead (its command for the next write).
+    """
+    arrivals = sorted((stamp - update_s + late_s(stamp - update_s), i)
+                      for i, (stamp, _pts) in enumerate(segments))
+    t = segments[0][0] - 0.05
+    end = segments[-1][0] + 0.1
+    cmd, vel = list(hold), [0.0] * len(hold)
+    taken, out, k = None, [], 0
+    while t < end:
+        while k < len(arrivals) and arrivals[k][0] <= t:
+            stamp, pts = segments[arrivals[k][1]]
+            if stamp + pts[-1][0] >= arrivals[k][0]:
+                taken = (stamp, [(stamp + tp, p, v) for tp, p, v in pts], (t, cmd, vel))
+            k += 1
+        if taken is not None:
+            nxt = _sample(taken[1], t + update_s, taken[2])
+            vel = [(b - a) / update_s for a, b in zip(cmd, nxt)]
+            cmd = nxt
+        out.append((t, list(cmd)))
+        t += update_s
+    return out
+
+
+def test_the_trajectory_stream_never_steps_however_late_its_segments_arrive(ros):
+    # Switched back in, and on a loaded machine, the controller's commands move no faster
+    # than the servo: each segment taken late (or refused, ending before it arrives), the
+    # first one after the resume 150 ms late, a burst of 300 ms of ticks all at once.
+    pytest.importorskip('controller_manager_msgs')   # ROS's own Python has it, the venv not
+    from controller_manager_msgs.msg import ControllerState
+    from controller_manager_msgs.srv import ListControllers
+    from snake_common.joints import joint_names
+    names = joint_names(9)
+    state = {'now': 'inactive'}
+
+    def list_controllers(_request, response):
+        response.controller = [ControllerState(name='gait_trajectory_controller',
+                                               state=state['now'])]
+        return response
+    ros.probe.create_service(ListControllers, 'controller_manager/list_controllers',
+                             list_controllers)
+    make_node(ros, omega=2.0, alpha=0.5, controller_manager='controller_manager',
+              trajectory_topic='gait_trajectory_controller/joint_trajectory')
+    traj = ros.listen(JointTrajectory, 'gait_trajectory_controller/joint_trajectory', 100)
+    cmds = ros.listen(JointState, 'joint_commands', 100)
+    joints = ros.publisher(JointState, 'joint_states')
+    home = JointState(name=names, position=[0.0] * len(names))
+
+    def spin(seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            joints.publish(home)
+            ros.spin_for(0.02)
+    spin(2.0)                    # while another controller moves the joints: nothing sent
+    assert not traj
+    state['now'] = 'active'
+    spin(0.1)
+    # Through the fade and 2 s of the gait (a loaded machine ticks late: as long as it takes).
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and (
+            len(traj) < 2 or _stamp_s(traj[-1]) - _stamp_s(traj[0]) < 3.0):
+        spin(0.1)
+    segments = [(_stamp_s(m),
+                 [(p.time_from_start.sec + p.time_from_start.nanosec * 1e-9,
+                   list(p.positions), list(p.velocities)) for p in m.points]) for m in traj]
+    assert len(segments) > 30
+    first_tick = segments[0][0] - 0.01
+    stall = first_tick + 1.6
+
+    def burst(t):
+        return stall + 0.3 - t if stall <= t < stall + 0.3 else 0.002
+    for late in (lambda t: 0.002, lambda t: 0.15 if t == first_tick else 0.002, burst):
+        sent = _jtc_commands(segments, late, [0.0] * len(names))
+        speeds = [max(abs(p - q) for p, q in zip(b, a)) / 0.01
+                  for (_t, a), (_u, b) in zip(sent, sent[1:])]
+        # The launch test's measure (test_ros2_control_launch: a step over the stamps' gap
+        # plus 50 ms); where nothing is late, or only the first segment, the servo's own bound
+        # (the stream joins the controller's hold on plan, whenever it arrives).
+        slack = 0.05 if late is burst else 0.0
+        worst = max(s * 0.01 / (0.01 + slack) for s in speeds)
+        assert worst <= 6.0 * 1.05, (worst, 'late' if late is burst else 'on time or first')
+        # ... and reach the gait's targets once faded in.
+        gait = dict(zip(cmds[-5].name, cmds[-5].position))
+        stamp = cmds[-5].header.stamp.sec + cmds[-5].header.stamp.nanosec * 1e-9
+        at = min(sent, key=lambda s: abs(s[0] - stamp))[1]
+        assert max(abs(a - gait[n]) for a, n in zip(at, names)) < 0.05
 
 
 def test_stream_error_measures_how_late_a_sent_command_is():
