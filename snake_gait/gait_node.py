@@ -281,7 +281,8 @@ class GaitNode(Node):
             fade = fade._replace(hold=tuple(fade.hold[i] for i in order))
         points = stream_segment(reorder(raw.positions, order), vel, period_s,
                                 self._params.joint_limit_rad, acc,
-                                self._params.servo_max_speed_rad_s, tick_ns * 1e-9, fade)
+                                self._params.servo_max_speed_rad_s, tick_ns * 1e-9, fade,
+                                raw.omega)
         traj = JointTrajectory()
         stamp_ns = tick_ns + int(round(self._settings.trajectory_stamp_offset_s * 1e9))
         if cmd.header.stamp.sec or cmd.header.stamp.nanosec:   # 0: "now" to the controller

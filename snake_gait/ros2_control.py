@@ -26,7 +26,7 @@ import math
 import typing
 
 STREAM_TICKS = 2        # the streamed segment's points lie this many gait ticks apart
-STREAM_HORIZON_S = 0.5  # and reach this far (s) past the tick (see stream_segment)
+STREAM_HORIZON_S = 1.0  # and reach this far (s) past the tick (see stream_segment)
 RESUME_DELAY_S = 0.2    # a resumed stream holds where the joints are this long (s), then
 #                         fades into the gait (Fade)
 
@@ -108,44 +108,57 @@ def reorder(values, order):
 
 
 def stream_segment(positions, velocities, period_s, limit_rad, accelerations=None,
-                   max_speed_rad_s=math.inf, tick_s=0.0, fade=None):
+                   max_speed_rad_s=math.inf, tick_s=0.0, fade=None, omega_rad_s=0.0):
     """
     Return the points [(t s, positions, velocities)] of one tick's streamed trajectory segment.
 
     The first (t = 0) is the tick's targets at the tick; the others every STREAM_TICKS periods
-    (s) on, to STREAM_HORIZON_S, along the tick's velocities (rad/s) and accelerations
-    (rad/s^2, from the last two ticks; None: a straight line), as the robot's actuation chain
-    extrapolates a command: a joint_trajectory_controller that samples the segment (cubics
-    through the points and their velocities, which hold a parabola exactly) at its own update
-    sends the gait's target for that update, not a tick-old one. The segment reaches far
-    ahead because the controller refuses a segment that ends before it arrives and holds the
-    last point of the one before: a tick late by more than the segment's reach (a loaded
-    machine) would then freeze the joints, and the next segment would jump them to where
-    the gait has gone meanwhile. Where the curve would leave +-limit_rad a point stops at the
-    limit with velocity 0. No velocity and no move from the first point is faster than
-    max_speed_rad_s (the servo's). fade (a Fade, resuming; tick_s is the tick's time on its
-    clock) takes every point from the joints' hold into the gait as planned.
+    (s) on, to STREAM_HORIZON_S, the joints moved along their velocities (rad/s) and
+    accelerations (rad/s^2, from the last two ticks; None: -omega^2 positions, the wave
+    about 0, a straight line where omega is 0) as a joint of the gait's wave moves: an
+    oscillation at the gait's omega_rad_s (p + v sin(w t) / w + a (1 - cos(w t)) / w^2; where
+    omega is 0 the parabola p + v t + a t^2 / 2, the same to second order in t). A
+    joint_trajectory_controller that samples the segment (cubics through the points and
+    their velocities) at its own update sends the gait's target for that update, not a
+    tick-old one, as the robot's actuation chain extrapolates a command. The segment reaches
+    far ahead because the controller refuses a segment that ends before it arrives and holds
+    the last point of the one before: a tick late by more than the segment's reach (a
+    loaded machine) would freeze the joints, and the next segment would jump them to where
+    the gait has gone meanwhile; along the wave, a stalled stream leaves them where the gait
+    goes. Where the curve would leave +-limit_rad a point stops at the limit with velocity
+    0. No velocity and no move from the first point is faster than max_speed_rad_s (the
+    servo's). fade (a Fade, resuming; tick_s is the tick's time on its clock) takes every
+    point from the joints' hold into the gait as planned.
     """
-    acc = [0.0] * len(positions) if accelerations is None else accelerations
     vmax = float(max_speed_rad_s)
+    w = abs(float(omega_rad_s))
+    # Without the last two ticks' curvature: the wave's about 0 (a straight gait's).
+    acc = ([-w * w * float(p) for p in positions] if accelerations is None
+           else accelerations)
     step_s = STREAM_TICKS * period_s
     n = max(1, int(math.ceil(STREAM_HORIZON_S / step_s - 1e-9)))
     now_v = [max(-vmax, min(vmax, float(v))) for v in velocities]
     points = []
     for k in range(n + 1):
         t = k * step_s
+        if w * t > 1e-6:
+            # Along the oscillation: sin(w t) / w, (1 - cos(w t)) / w^2 and their rates.
+            s_t, c_t = math.sin(w * t) / w, (1.0 - math.cos(w * t)) / (w * w)
+            ds_t, dc_t = math.cos(w * t), math.sin(w * t) / w
+        else:
+            s_t, c_t, ds_t, dc_t = t, 0.5 * t * t, 1.0, t
         pos, vel = [], []
         for p, v, a in zip(positions, now_v, acc):
             p = float(p)
-            q = p + (v + 0.5 * float(a) * t) * t
-            w = max(-vmax, min(vmax, v + float(a) * t))
+            q = p + v * s_t + float(a) * c_t
+            qv = max(-vmax, min(vmax, v * ds_t + float(a) * dc_t))
             reach = vmax * t
             if abs(q - p) > reach:
                 q = p + math.copysign(reach, q - p)
             if abs(q) > limit_rad:
-                q, w = max(-limit_rad, min(limit_rad, q)), 0.0
+                q, qv = max(-limit_rad, min(limit_rad, q)), 0.0
             pos.append(q)
-            vel.append(w)
+            vel.append(qv)
         if fade is not None:
             pos, vel = fade.apply(tick_s + t, pos, vel)
             vel = [max(-vmax, min(vmax, v)) for v in vel]

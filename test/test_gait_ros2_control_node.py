@@ -48,6 +48,7 @@ def make_node(ros, **overrides):
 def test_off_by_default_then_both_shapes_in_controller_order(ros):
     node = make_node(ros, omega=2.0, alpha=0.5)
     cmds = ros.listen(JointState, 'joint_commands')
+    states = ros.listen(JointState, 'gait/state')
     fwd = ros.listen(Float64MultiArray, 'forward_position_controller/commands')
     traj = ros.listen(JointTrajectory, 'joint_trajectory_controller/joint_trajectory')
     assert ros.spin_until(lambda: len(cmds) > 5, 5.0)
@@ -67,6 +68,9 @@ def test_off_by_default_then_both_shapes_in_controller_order(ros):
     by_stamp = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for m in cmds}
     t = traj[-1]
     cmd = by_stamp[t.header.stamp.sec * 10**9 + t.header.stamp.nanosec - 10_000_000]
+    omega = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: dict(zip(m.name, m.position))
+             for m in states}[cmd.header.stamp.sec * 10**9 + cmd.header.stamp.nanosec]['omega']
+    assert omega > 0.5
     pos = dict(zip(cmd.name, cmd.position))
     vel = dict(zip(cmd.name, cmd.velocity))
     assert t.joint_names == ORDER
@@ -80,19 +84,21 @@ def test_off_by_default_then_both_shapes_in_controller_order(ros):
     assert list(first.velocities) == pytest.approx([vel[n] for n in ORDER])
     assert any(abs(v) > 0.05 for v in first.velocities)
     assert (last.time_from_start.sec, last.time_from_start.nanosec) == (0, 40_000_000)
-    # ... with the curvature of the last two ticks (the one before this segment's).
+    # ... with the curvature of the last two ticks (the one before this segment's), along
+    # an oscillation at the gait's omega.
     prev = traj[-2]
     gap_s = (t.header.stamp.sec - prev.header.stamp.sec +
              (t.header.stamp.nanosec - prev.header.stamp.nanosec) * 1e-9)
     acc = [(v - u) / gap_s for v, u in zip(first.velocities, prev.points[0].velocities)]
-    if gap_s > 0.06:     # a tick more than three periods late (a loaded machine): a line
-        acc = [0.0] * len(acc)
+    if gap_s > 0.06:     # a tick more than three periods late (a loaded machine)
+        acc = [-omega**2 * pos[n] for n in ORDER]
     else:
         assert any(abs(a) > 0.5 for a in acc)
+    sin, cos = math.sin(omega * 0.04), math.cos(omega * 0.04)
     assert list(last.positions) == pytest.approx(
-        [pos[n] + (vel[n] + 0.02 * a) * 0.04 for n, a in zip(ORDER, acc)])
+        [pos[n] + vel[n] * sin / omega + a * (1 - cos) / omega**2 for n, a in zip(ORDER, acc)])
     assert list(last.velocities) == pytest.approx(
-        [v + 0.04 * a for v, a in zip(first.velocities, acc)])
+        [v * cos + a * sin / omega for v, a in zip(first.velocities, acc)])
     assert len(fwd[-1].data) == len(ORDER)
     assert any(list(f.data) == pytest.approx([dict(zip(c.name, c.position))[n] for n in ORDER])
                for f in fwd[-3:] for c in cmds[-5:])
@@ -108,10 +114,21 @@ def test_a_streamed_segment_stops_at_the_joint_limit():
     # Every two ticks on, as far as STREAM_HORIZON_S.
     assert [p[0] for p in points] == pytest.approx([0.04 * k for k in range(len(points))])
     assert points[-1][0] >= STREAM_HORIZON_S > points[-2][0]
-    # A parabola: p + v t + a t^2 / 2, velocity v + a t.
+    # omega 0: a parabola, p + v t + a t^2 / 2, velocity v + a t.
     for t, pos, vel in stream_segment([0.5], [1.0], 0.02, 1.5708, accelerations=[-10.0]):
-        assert pos == pytest.approx([0.5 + t - 0.5 * 10.0 * t**2])
-        assert vel == pytest.approx([1.0 - 10.0 * t])
+        q = 0.5 + t - 0.5 * 10.0 * t**2
+        assert pos == pytest.approx([max(q, -1.5708)])
+        assert vel == pytest.approx([1.0 - 10.0 * t if q > -1.5708 else 0.0])
+    # The gait's wave: a joint at 0.7 sin(omega t + 0.3) followed over the whole second,
+    # from its curvature or (none known) from the wave about 0.
+    w = 3.9
+    p, v, a = 0.7 * math.sin(0.3), 0.7 * w * math.cos(0.3), -0.7 * w * w * math.sin(0.3)
+    for accelerations in ([a], None):
+        points = stream_segment([p], [v], 0.02, 1.5708, accelerations, 6.0, omega_rad_s=w)
+        assert points[-1][0] >= 1.0
+        for t, pos, vel in points:
+            assert pos == pytest.approx([0.7 * math.sin(w * t + 0.3)])
+            assert vel == pytest.approx([0.7 * w * math.cos(w * t + 0.3)])
     # Nothing faster than the servo: a velocity (or a curvature) the slew-limited positions
     # do not follow leaves the segment at the servo's speed.
     points = stream_segment([0.0, 0.0], [9.0, 1.0], 0.02, 1.5708,

@@ -322,9 +322,12 @@ class TestSimLaunch(unittest.TestCase):
             last = traj[-1][1]
             self.assertEqual(len(fwd[-1][1].data), 16)
         self.assertEqual(last.joint_names, self._latest('joint_commands').name)
-        # A segment: the tick's targets now, and two ticks on (snake_gait.ros2_control).
-        self.assertEqual(len(last.points), 2)
+        # A segment: the tick's targets now, then every two ticks on to 1 s ahead
+        # (snake_gait.ros2_control.stream_segment).
+        self.assertEqual(len(last.points), 26)
         self.assertEqual(last.points[1].time_from_start.nanosec, 40_000_000)
+        end = last.points[-1].time_from_start
+        self.assertEqual((end.sec, end.nanosec), (1, 0))
 
 
 @launch_testing.post_shutdown_test()
