@@ -14,10 +14,10 @@
     joint_state_broadcaster:
       type: joint_state_broadcaster/JointStateBroadcaster
     # The gait's stream (gait_node trajectory_topic): a segment per gait tick, sampled at
-    # every update (ros2_control_stream:=trajectory).
+    # every update (ros2_control_stream:=trajectory, the default).
     gait_trajectory_controller:
       type: joint_trajectory_controller/JointTrajectoryController
-    # The gait's stream as forward commands (ros2_control_stream:=forward, the default: gait_node
+    # The gait's stream as forward commands (ros2_control_stream:=forward: gait_node
     # forward_command_topic and forward_velocity_topic): both active together, switched
     # together. Each update sends the newest tick's targets as they are.
     forward_position_controller:
@@ -74,8 +74,11 @@
     # the velocity interface does not keep the gait's last velocity during a move.
     command_interfaces: [position, velocity]
     state_interfaces: [position, velocity]
-    # Starts from the last command (the gait's last target), not the measured position.
+    # Starts from the last command (the gait's last target), not the measured position: on
+    # activation, and (open loop) every new trajectory, which without it would start from
+    # the joints' state, a servo lag (more on a loaded machine) off the command.
     set_last_command_interface_value_as_state_on_activation: true
+    open_loop_control: true
     allow_partial_joints_goal: true
     # Jazzy refuses a trajectory whose last point moves unless this is true (a streamed
     # gait point, or a posture move that hands over in motion).
