@@ -74,8 +74,11 @@
     # the velocity interface does not keep the gait's last velocity during a move.
     command_interfaces: [position, velocity]
     state_interfaces: [position, velocity]
-    # Starts from the last command (the gait's last target), not the measured position.
+    # Starts from the last command (the gait's last target), not the measured position: on
+    # activation, and (open loop) every new trajectory, which without it would start from
+    # the joints' state, a servo lag (more on a loaded machine) off the command.
     set_last_command_interface_value_as_state_on_activation: true
+    open_loop_control: true
     allow_partial_joints_goal: true
     # Jazzy refuses a trajectory whose last point moves unless this is true (a streamed
     # gait point, or a posture move that hands over in motion).
