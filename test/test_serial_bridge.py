@@ -36,12 +36,15 @@ NAMES = [f'joint_{i}_{axis}' for axis in ('yaw', 'pitch') for i in range(1, 9)]
 
 def _hold_the_interpreter(seconds):
     # sum() over a range runs in C without letting another thread take the interpreter lock
-    # (what a long PyBullet call in the physics thread does); sized to last about `seconds`.
+    # (what a long PyBullet call in the physics thread does), in chunks of about 0.3 s until
+    # `seconds` have passed: a chunk sized once could end early on a loaded machine (the
+    # sizing run preempted), and then the frame would not come while this process computes.
     t0 = time.perf_counter()
     sum(range(1_000_000))
-    n = int(1_000_000 * seconds / max(time.perf_counter() - t0, 1e-6))
+    n = int(1_000_000 * 0.3 / max(time.perf_counter() - t0, 1e-6))
     t0 = time.monotonic()
-    sum(range(n))
+    while time.monotonic() - t0 < seconds:
+        sum(range(n))
     return t0, time.monotonic()
 
 
@@ -63,16 +66,22 @@ time.sleep(0.5)
 """
 
 
+def _write_while_busy(bridge):
+    """Have the driver write one frame while this process computes; return the times."""
+    at = time.monotonic() + 1.0
+    writer = subprocess.Popen([sys.executable, '-c', _WRITER, bridge.path, repr(at)],
+                              stdout=subprocess.PIPE, text=True)
+    time.sleep(max(0.0, at - 0.4 - time.monotonic()))
+    # The frame comes while this process computes (the physics' batch): from 0.4 s
+    # before it to about 1.2 s after.
+    held = _hold_the_interpreter(1.6)
+    return held, writer
+
+
 def test_the_bytes_are_stamped_when_written_while_this_process_is_busy(tmp_path):
     bridge = _bridge(tmp_path)
     try:
-        at = time.monotonic() + 1.0
-        writer = subprocess.Popen([sys.executable, '-c', _WRITER, bridge.path, repr(at)],
-                                  stdout=subprocess.PIPE, text=True)
-        time.sleep(max(0.0, at - 0.4 - time.monotonic()))
-        # The frame comes while this process computes (the physics' batch): from 0.4 s
-        # before it to about 1.2 s after.
-        held = _hold_the_interpreter(1.6)
+        held, writer = _write_while_busy(bridge)
         t_write = float(writer.communicate(timeout=10.0)[0])
         deadline = time.monotonic() + 5.0
         while not bridge.board.board.moves() and time.monotonic() < deadline:
@@ -92,11 +101,7 @@ def test_pump_puts_what_was_written_on_the_board_before_the_physics_steps(tmp_pa
     # process computed are on the board at once, whichever thread gets the interpreter next.
     bridge = _bridge(tmp_path)
     try:
-        at = time.monotonic() + 1.0
-        writer = subprocess.Popen([sys.executable, '-c', _WRITER, bridge.path, repr(at)],
-                                  stdout=subprocess.PIPE, text=True)
-        time.sleep(max(0.0, at - 0.4 - time.monotonic()))
-        held = _hold_the_interpreter(1.6)
+        held, writer = _write_while_busy(bridge)
         bridge.pump()
         moves = bridge.board.board.moves()
         t_write = float(writer.communicate(timeout=10.0)[0])
