@@ -16,6 +16,9 @@ export ROS_DOMAIN_ID ?= 57
 export MPLBACKEND := Agg
 
 ROS_WS ?= build/ros_ws
+# Unit tests that need what only a ROS install has (controller_manager_msgs): make test
+# skips them with the reason, make test-ros runs them.
+ROS_UNIT_TESTS = test/test_gait_ros2_control_node.py
 
 .PHONY: demo demo-gaits gaits-table test test-compat test-ros bench results tune clean venv-run venv-test
 
@@ -64,7 +67,7 @@ test-ros:
 	cd $(ROS_WS) && rm -rf build/snake_robot/test_results build/snake_robot/pytest.xml && \
 	  . install/setup.sh && rc=0 && \
 	  { colcon test --packages-select snake_robot --event-handlers console_direct+ \
-	      --return-code-on-test-failure --pytest-args test/ros -p no:cacheprovider || rc=$$?; } && \
+	      --return-code-on-test-failure --pytest-args test/ros $(ROS_UNIT_TESTS) -p no:cacheprovider || rc=$$?; } && \
 	  { colcon test-result --test-result-base build/snake_robot --verbose || rc=$$?; } && \
 	  exit $$rc
 

@@ -20,7 +20,8 @@ Benchmark: the snake behind controller_manager against the direct path, through 
     source build/ros_ws/install/setup.bash
     python3 bench/ros2_control_path.py [--modes off,tuned,feedback]
         [--paths direct,trajectory,forward] [--warmup-s 20] [--measure-s 12] [--sim-time]
-        [--update-rate HZ] [--domain-id N] [--out bench_out/ros2_control]
+        [--update-rate HZ] [--domain-id N] [--repeats N] [--out bench_out/ros2_control]
+        [--json FILE]
 
 Each run is `ros2 launch snake_robot sim.launch.py rviz:=false teleop:=false joy:=false
 ros2_control:=<false|true> ros2_control_stream:=<trajectory|forward> use_sim_time:=<false|true>`
@@ -227,6 +228,24 @@ def _stats_ms(values):
             f'p95 {pct(0.95):.1f}, max {1e3 * v[-1]:.1f} (n {len(v)})')
 
 
+def _quantiles(values):
+    v = sorted(values)
+    if not v:
+        return None
+    return {'median': v[len(v) // 2], 'p95': v[min(len(v) - 1, int(0.95 * len(v)))],
+            'n': len(v)}
+
+
+def _git_revision():
+    try:
+        out = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True,
+                             text=True, timeout=10, cwd=os.path.dirname(os.path.abspath(
+                                 __file__)))
+    except OSError:
+        return None
+    return out.stdout.strip() or None
+
+
 def main(argv=None):
     """Run the paths and modes; print the table; return 0, or 1 if a run failed."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[1])
@@ -241,46 +260,72 @@ def main(argv=None):
                     'as on the robot (sim_node maps the stamps onto simulation time)')
     ap.add_argument('--domain-id', type=int, default=None,
                     help='ROS_DOMAIN_ID of the runs (default: the environment)')
+    ap.add_argument('--repeats', type=int, default=1,
+                    help='rounds of every path and mode; the table gives the median peak')
     ap.add_argument('--out', default='bench_out/ros2_control')
+    ap.add_argument('--json', default=None,
+                    help='where to write the figures as JSON (default: OUT/summary.json; '
+                    'snake-results renders docs/results/ros2_control_path.json)')
     args = ap.parse_args(argv)
     if args.domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
     modes = [m for m in args.modes.split(',') if m]
     paths = [p for p in args.paths.split(',') if p]
     results = {}
+    rows = []
+    load_start = os.getloadavg()
     print(f'sim.launch.py in real time on {"/clock" if args.sim_time else "the system clock"}, '
           f'thesis gait, {args.warmup:g} s warm-up then '
           f'{args.measure:g} s measured (sim time), controller_manager update_rate '
           f'{args.update_rate or "of config/ros2_controllers.yaml"}, ROS_DOMAIN_ID '
           f'{os.environ.get("ROS_DOMAIN_ID", "0")}', flush=True)
-    for path in paths:
-        for mode in modes:
-            t0 = time.monotonic()
+    # Rounds of every path and mode, so that a change of the machine's load falls on all.
+    for rep, path, mode in [(r, p, m) for r in range(args.repeats) for p in paths
+                            for m in modes]:
+        t0 = time.monotonic()
+        for attempt in range(2):
             try:
-                data, delays, copies = run(path, mode, os.path.join(args.out, path, mode),
+                data, delays, copies = run(path, mode,
+                                           os.path.join(args.out, f'{path}{rep or ""}', mode),
                                            args.warmup, args.measure, args.update_rate,
                                            args.sim_time)
             except RuntimeError as e:
                 print(f'  {path} {mode}: FAILED: {e}', flush=True)
                 return 1
-            peak = data['head_yaw_rate_deg_s']['peak']
-            speed = data['speed_m_s']
-            results[(path, mode)] = (peak, speed, delays)
-            line = (f'  {path:12s} {mode:8s} peak {peak:7.2f} deg/s  speed {speed:.4f} m/s  '
-                    f'rtf {data.get("real_time_factor") or 0:.2f}  '
-                    f'({time.monotonic() - t0:.0f} s wall)')
-            if delays is not None:
-                line += (f'\n      effective delay ms: {_stats_ms([d[0] for d in delays])}'
-                         "\n      error against the gait's target, mrad: "
-                         f'{_stats_ms([d[1] for d in delays])}; {copies} commands sent')
-            print(line, flush=True)
+            if data['head_yaw_rate_deg_s']['peak'] is not None:
+                break
+            # No whole cycle in the window: the gait never reached sim_node (seen once in
+            # about 40 runs on a loaded machine). Said, and run once more.
+            print(f'  {path} {mode}: no gait cycle measured (report window '
+                  f'{data.get("window")}); {"again" if not attempt else "giving up"}',
+                  flush=True)
+        else:
+            return 1
+        peak = data['head_yaw_rate_deg_s']['peak']
+        speed = data['speed_m_s']
+        results.setdefault((path, mode), []).append((peak, speed))
+        rows.append({'path': path, 'mode': mode, 'repeat': rep, 'peak_deg_s': peak,
+                     'speed_m_s': speed,
+                     'real_time_factor': data.get('real_time_factor'),
+                     'delay_s': _quantiles([d[0] for d in delays or ()]),
+                     'error_rad': _quantiles([d[1] for d in delays or ()])})
+        line = (f'  {path:12s} {mode:8s} peak {peak:7.2f} deg/s  speed {speed:.4f} m/s  '
+                f'rtf {data.get("real_time_factor") or 0:.2f}  '
+                f'({time.monotonic() - t0:.0f} s wall)')
+        if delays is not None:
+            line += (f'\n      effective delay ms: {_stats_ms([d[0] for d in delays])}'
+                     "\n      error against the gait's target, mrad: "
+                     f'{_stats_ms([d[1] for d in delays])}; {copies} commands sent')
+        print(line, flush=True)
     print('\n| path | mode | peak deg/s (10 Hz) | x off | speed m/s | ratio of x to direct '
           '| speed vs direct |')
     print('|---|---|---|---|---|---|---|')
+    # Each cell: the run of median peak (of --repeats), its speed with it.
+    results = {k: sorted(v)[len(v) // 2] for k, v in results.items()}
     for path in paths:
         off = results.get((path, 'off'))
         for mode in modes:
-            peak, speed, _d = results[(path, mode)]
+            peak, speed = results[(path, mode)]
             x = off[0] / peak if off and peak else None
             direct = results.get(('direct', mode))
             dx = None
@@ -291,6 +336,16 @@ def main(argv=None):
                   f'{"" if dx is None else f"{100 * dx:.0f} %"} | '
                   f'{"" if dv is None else f"{100 * dv:+.1f} %"} |' if x else
                   f'| {path} | {mode} | {peak:.2f} | | {speed:.4f} | | |')
+    summary = {'date': time.strftime('%Y-%m-%d'), 'revision': _git_revision(),
+               'clock': '/clock' if args.sim_time else 'system', 'update_rate_hz':
+               args.update_rate, 'warmup_s': args.warmup, 'measure_s': args.measure,
+               'load_average': [round(x, 2) for x in (*load_start, *os.getloadavg())],
+               'machine_cpus': os.cpu_count(), 'repeats': args.repeats, 'rows': rows}
+    out = args.json or os.path.join(args.out, 'summary.json')
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    with open(out, 'w') as f:
+        json.dump(summary, f, indent=2)
+    print(f'figures: {out}')
     return 0
 
 

@@ -14,10 +14,10 @@
     joint_state_broadcaster:
       type: joint_state_broadcaster/JointStateBroadcaster
     # The gait's stream (gait_node trajectory_topic): a segment per gait tick, sampled at
-    # every update (ros2_control_stream:=trajectory).
+    # every update (ros2_control_stream:=trajectory, the default).
     gait_trajectory_controller:
       type: joint_trajectory_controller/JointTrajectoryController
-    # The gait's stream as forward commands (ros2_control_stream:=forward, the default: gait_node
+    # The gait's stream as forward commands (ros2_control_stream:=forward: gait_node
     # forward_command_topic and forward_velocity_topic): both active together, switched
     # together. Each update sends the newest tick's targets as they are.
     forward_position_controller:

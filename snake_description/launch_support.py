@@ -355,10 +355,10 @@ def ros2_control_arguments():
                         'hardware talks to sim_node or driver_node on joint_commands and '
                         'joint_states'),
         DeclareLaunchArgument(
-            'ros2_control_stream', default_value='forward',
+            'ros2_control_stream', default_value='trajectory',
             choices=['forward', 'trajectory'],   # ROS2_CONTROL_STREAMS (test_launch_files)
-            description='ros2_control: how the gait reaches the hardware. trajectory: '
-                        'gait_trajectory_controller (a segment per gait tick, sampled at '
+            description='ros2_control: how the gait reaches the hardware. trajectory '
+                        '(the default): gait_trajectory_controller (a segment per gait tick, sampled at '
                         "every update: each update sends the gait's target for its own "
                         'time); forward: forward_position_controller and '
                         "forward_velocity_controller (each update sends the newest tick's "

@@ -48,14 +48,14 @@ LITERAL_DEFAULTS = {
                       'joy_config': 'game_controller', 'rviz': 'true', 'log_level': 'info',
                       'teleop': 'true', 'joy': 'true', 'gait_node': 'true', 'seek': 'false',
                       'joy_dev': '0', 'config_filepath': '', 'ros2_control': 'false',
-                      'ros2_control_hardware': 'topic', 'ros2_control_stream': 'forward'},
+                      'ros2_control_hardware': 'topic', 'ros2_control_stream': 'trajectory'},
     'robot.launch.py': {'namespace': 'snake', 'use_sim_time': 'false', 'port': '/dev/ttyUSB0',
                         'protocol': 'ssc32', 'baud': '', 'calibration_file': '',
                         'joy_config': 'game_controller', 'rviz': 'false',
                         'log_level': 'info', 'teleop': 'true', 'joy': 'true',
                         'gait_node': 'true', 'seek': 'false', 'joy_dev': '0',
                         'config_filepath': '', 'ros2_control': 'false',
-                        'ros2_control_hardware': 'topic', 'ros2_control_stream': 'forward'},
+                        'ros2_control_hardware': 'topic', 'ros2_control_stream': 'trajectory'},
 }
 EXPECTED_EXECUTABLES = {
     'sim.launch.py': {'sim_node', 'gait_node', 'teleop_node', 'target_node', 'seek_node'},

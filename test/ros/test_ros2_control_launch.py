@@ -15,14 +15,18 @@
 """
 sim.launch.py ros2_control:=true: the snake behind a real controller_manager (issue 21).
 
-One launch (joy:=false rviz:=false; the pad is this test's Joy on /snake/joy), in order:
-(3) controller_manager reads the URDF's <ros2_control> block from robot_description, the
-spawners leave joint_state_broadcaster and the forward pair active and
-joint_trajectory_controller inactive, and the pad's deadman drives the snake forward with
-the hardware (TopicBasedSystem), not gait_node, publishing joint_commands to sim_node;
-(5) every gait tick reaches sim_node through controller_manager, positions and velocities
-as the gait computed them, stamped at the controller_manager update that took it, no
-earlier than the tick and within a bound; (4) `ros2 control switch_controllers` to
+With the default stream: the gait streamed to gait_trajectory_controller.
+
+One launch (joy:=false rviz:=false; the pad is this test's Joy on /snake/joy), in order
+(ros2_control_cases.Ros2ControlCases holds 1 and 3, shared with the forward stream's test,
+test_ros2_control_forward_launch.py):
+(1) controller_manager reads the URDF's <ros2_control> block from robot_description, the
+spawners leave joint_state_broadcaster and gait_trajectory_controller (the default stream)
+active and the forward pair and joint_trajectory_controller inactive, and the pad's deadman
+drives the snake forward with the hardware (TopicBasedSystem), not gait_node, publishing
+joint_commands to sim_node; (2) what the hardware sends sim_node at each update is the
+gait's target for the update's stamp, with the gait's velocities (every node on the system
+clock: sim.launch.py's default with ros2_control); (3) `ros2 control switch_controllers` to
 joint_trajectory_controller, a go-home trajectory, and back to the gait, with no commanded
 joint faster than the servo (servo_max_speed_rad_s) across both switches, the gait paused
 while its controller is inactive and resumed from where the joints are. At the end
@@ -30,11 +34,10 @@ launch_testing stops the launch with SIGINT: every process exits 0 and prints no
 Skips with the reason where ROS or the bench's ros2_control layer is missing.
 """
 
-import threading
 import time
 import unittest
 
-from control_env import control_missing, controller_states
+from control_env import control_missing, stream_errors
 import pytest
 import ros_env
 
@@ -49,14 +52,7 @@ from launch.actions import IncludeLaunchDescription  # noqa: E402
 from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
 import launch_testing  # noqa: E402
 import launch_testing.actions  # noqa: E402
-
-NS = '/snake'
-DEADMAN, OMEGA_AXIS = 9, 1        # config/teleop/game_controller.yaml
-SERVO_MAX_SPEED_RAD_S = 6.0       # config/snake.yaml servo_max_speed_rad_s
-STAMP_SLACK_S = 0.05              # how late a command's stamp may be (see test_3)
-CM = f'{NS}/controller_manager'
-FORWARD = ('forward_position_controller', 'forward_velocity_controller')
-JTC = 'joint_trajectory_controller'
+from ros2_control_cases import FORWARD, Ros2ControlCases, TRAJECTORY  # noqa: E402
 
 
 @pytest.mark.launch_test
@@ -67,93 +63,11 @@ def generate_test_description():
     return launch.LaunchDescription([sim, launch_testing.actions.ReadyToTest()])
 
 
-def _stamp(msg):
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+class TestRos2ControlLaunch(Ros2ControlCases, unittest.TestCase):
 
+    STREAM, OTHER = TRAJECTORY, FORWARD
 
-class TestRos2ControlLaunch(unittest.TestCase):
-
-    @classmethod
-    def setUpClass(cls):
-        from nav_msgs.msg import Odometry
-        from sensor_msgs.msg import JointState, Joy
-        cls.ros = ros_env.Listener('snake_ros2_control_test')
-        qos = ros_env.best_effort(5000)
-        cls.hw = cls.ros.listen(JointState, f'{NS}/joint_commands', qos)
-        cls.gait = cls.ros.listen(JointState, f'{NS}/gait/joint_commands', qos)
-        cls.states = cls.ros.listen(JointState, f'{NS}/joint_states', qos)
-        cls.gait_state = cls.ros.listen(JointState, f'{NS}/gait/state')
-        cls.body = cls.ros.listen(Odometry, f'{NS}/body/odom')
-        cls.joy = cls.ros.node.create_publisher(Joy, f'{NS}/joy', 10)
-        cls.deadman = threading.Event()
-        cls._stop = threading.Event()
-        cls._pad = threading.Thread(target=cls._pad_loop, daemon=True)
-        cls._pad.start()
-
-    @classmethod
-    def _pad_loop(cls):
-        from sensor_msgs.msg import Joy
-        while not cls._stop.is_set():
-            msg = Joy()
-            msg.axes = [0.0] * 8
-            msg.buttons = [0] * 16
-            if cls.deadman.is_set():
-                msg.buttons[DEADMAN] = 1
-                msg.axes[OMEGA_AXIS] = 1.0
-            cls.joy.publish(msg)
-            time.sleep(0.05)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls._stop.set()
-        cls._pad.join(2.0)
-        cls.ros.close()
-
-    def _latest(self, got):
-        with self.ros.lock:
-            return got[-1][1] if got else None
-
-    def _omega(self):
-        s = self._latest(self.gait_state)
-        return dict(zip(s.name, s.position))['omega'] if s else None
-
-    def _x(self):
-        return self._latest(self.body).pose.pose.position.x
-
-    def _positions(self):
-        s = self._latest(self.states)
-        return dict(zip(s.name, s.position))
-
-    def test_1_controllers_up_and_the_pad_drives_through_controller_manager(self):
-        self.assertIs(self.ros.wait_for_nodes(
-            NS, {'sim_node', 'gait_node', 'controller_manager', 'robot_state_publisher',
-                 'teleop_node'}), True)
-        want = {'joint_state_broadcaster': 'active', FORWARD[0]: 'active',
-                FORWARD[1]: 'active', JTC: 'inactive'}
-        deadline = time.monotonic() + 90.0
-        states = {}
-        while time.monotonic() < deadline:
-            states = controller_states()
-            if all(states.get(k) == v for k, v in want.items()):
-                break
-            time.sleep(1.0)
-        self.assertEqual({k: states.get(k) for k in want}, want)
-        # joint_commands to sim_node come from the hardware, not from gait_node.
-        self.assertTrue(self.ros.wait_for(lambda: self.body and self.states, 30.0))
-        pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')
-        self.assertEqual([p.node_name for p in pubs],
-                         ['topic_based_ros2_control_snake'], pubs)
-        before = self._x()
-        self.deadman.set()
-        self.assertTrue(self.ros.wait_for(lambda: (self._omega() or 0.0) > 1.0, 20.0))
-        time.sleep(6.0)
-        self.assertGreater(self._x() - before, 0.05)
-        hw = self._latest(self.hw)
-        self.assertEqual(len(hw.position), 16)
-        self.assertEqual(len(hw.velocity), 16)   # the gait's velocities go through too
-        self.assertGreater(max(abs(v) for v in hw.velocity), 0.1)
-
-    def test_2_every_tick_reaches_sim_node_as_computed_and_in_time(self):
+    def test_2_each_update_sends_the_gait_s_target_for_its_stamp(self):
         self.assertTrue(self.deadman.is_set())
         with self.ros.lock:
             n0, m0 = len(self.gait), len(self.hw)
@@ -162,97 +76,19 @@ class TestRos2ControlLaunch(unittest.TestCase):
             gait = [m for _t, m in self.gait[n0:]]
             hw = [m for _t, m in self.hw[m0:]]
         self.assertGreater(len(gait), 100)
-        first = {}
-        for m in hw:
-            first.setdefault(tuple(m.position), m)
-        delays, missing, paired_late = [], 0, 0
-        previous = gait[4]
-        for g in gait[5:-5]:       # the ends may fall outside the window
-            h, before, previous = first.get(tuple(g.position)), previous, g
-            if h is None:
-                missing += 1
-                continue
-            # Velocities come through a second controller: DDS keeps no order between the
-            # two topics, so an update can take a tick's positions before its velocities
-            # (then it sends the previous tick's). Anything else is a defect.
-            if list(h.velocity) != list(g.velocity):
-                self.assertTrue(before is not None and
-                                list(h.velocity) == list(before.velocity), (h, g))
-                paired_late += 1
-            delays.append(_stamp(h) - _stamp(g))
-        self.assertLessEqual(paired_late, len(gait) // 5, f'{paired_late} of {len(gait)} '
-                             "ticks went out with the previous tick's velocities")
-        # Every tick, exactly as computed (a dropped one would be a missing position).
-        self.assertLessEqual(missing, 2, f'{missing} of {len(gait)} ticks never reached')
-        # Stamped by the controller_manager's update, in time for sim_node to
-        # follow it (it trusts stamps up to 0.25 s either side of its clock). Each process
-        # reads sim time from /clock (240 Hz) as it reaches it, so two processes' clocks differ
-        # by their delivery: a CI run saw the update's stamp two clock ticks (8.3 ms) before
-        # the gait's. Allowed: 50 ms before (a fifth of what sim_node trusts), and the median
-        # not before the tick.
-        delays.sort()
-        self.assertGreater(delays[0], -0.05, delays[:5])
-        self.assertGreaterEqual(delays[len(delays) // 2], -1e-6, delays[:5])
-        self.assertLess(delays[len(delays) // 2], 0.1, delays[-5:])
-
-    def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
-        from builtin_interfaces.msg import Duration
-        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-        self.assertTrue(self.deadman.is_set())
-        with self.ros.lock:
-            m0 = len(self.hw)
-        names = list(self._latest(self.hw).name)
-        swing = max(abs(v) for v in self._positions().values())
-        self.assertGreater(swing, 0.2)             # in the gait, mid-wave
-        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', *FORWARD,
-                     '--activate', JTC, timeout=30.0)
-        pub = self.ros.node.create_publisher(JointTrajectory,
-                                             f'{NS}/{JTC}/joint_trajectory', 10)
-        self.assertTrue(self.ros.wait_for(lambda: pub.get_subscription_count() > 0, 10.0))
-        home = JointTrajectory()
-        home.joint_names = names
-        home.points = [JointTrajectoryPoint(positions=[0.0] * len(names),
-                                            velocities=[0.0] * len(names),
-                                            time_from_start=Duration(sec=2))]
-        # The controller's subscription may not have matched this new publisher when the
-        # first message goes out (the publisher sees it first; a volatile sample is then
-        # lost): again until the joints leave the gait's pose (a CI run saw it never move).
-        for _attempt in range(5):
-            pub.publish(home)
-            if self.ros.wait_for(
-                    lambda: max(abs(v) for v in self._positions().values()) < 0.8 * swing, 2.0):
-                break
-        self.assertTrue(self.ros.wait_for(
-            lambda: max(abs(v) for v in self._positions().values()) < 0.05, 15.0),
-            self._positions())
-        time.sleep(1.0)
-        # The gait keeps its phase but sends nothing while its controller is inactive.
-        with self.ros.lock:
-            h0 = len(self.hw)
-        time.sleep(1.0)
-        with self.ros.lock:
-            held = {tuple(m.position) for _t, m in self.hw[h0:]}
-        # (the hardware skips an update whose commands equal the joints' state)
-        self.assertLessEqual(held, {tuple([0.0] * len(names))})
-        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', JTC,
-                     '--activate', *FORWARD, timeout=30.0)
-        self.assertTrue(self.ros.wait_for(
-            lambda: max(abs(v) for v in self._positions().values()) > 0.2, 15.0))
-        time.sleep(2.0)
-        with self.ros.lock:
-            hw = [m for _t, m in self.hw[m0:]]
-        # No commanded joint faster than the servo between two commands. Their stamps are
-        # sim time at a controller_manager update, as the node last heard /clock: each can
-        # be late by up to an update period plus a /clock period (more on a loaded machine),
-        # allowed for with STAMP_SLACK_S. Mid-wave some joint is about alpha (0.52 rad) from
-        # home: a jump to the gait's pose would be 8 rad/s or more by this measure.
-        self.assertGreater(len(hw), 100)
-        worst = 0.0
-        for a, b in zip(hw, hw[1:]):
-            step = max(abs(p - q) for p, q in zip(b.position, a.position))
-            worst = max(worst, step / (abs(_stamp(b) - _stamp(a)) + STAMP_SLACK_S))
-        self.assertLessEqual(worst, SERVO_MAX_SPEED_RAD_S + 1e-6, worst)
-        self.deadman.clear()
+        self.assertGreater(len(hw), 1.5 * len(gait))      # every update (100 Hz), not every tick
+        errors = stream_errors(gait, hw)
+        self.assertGreater(len(errors), len(hw) // 2)
+        # gait_trajectory_controller samples the gait's segment at each update and the
+        # hardware stamps it with that update: on time, not the forward stream's half an
+        # update late (12 ms). One clock for all (the system clock): the median within
+        # 2 ms, the 90th percentile within 8.5 ms (a loaded machine).
+        delays = sorted(abs(d) for d, _rms in errors)
+        self.assertLess(delays[len(delays) // 2], 0.002, delays[-5:])
+        self.assertLess(delays[9 * len(delays) // 10], 0.0085, delays[-5:])
+        rms = sorted(r for _d, r in errors)
+        self.assertLess(rms[len(rms) // 2], 0.005, rms[-5:])
+        self.assertGreater(max(abs(v) for m in hw[-10:] for v in m.velocity), 0.1)
 
 
 @launch_testing.post_shutdown_test()

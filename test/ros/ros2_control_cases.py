@@ -1,0 +1,189 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What the two ros2_control launch tests of sim.launch.py share (issue 21).
+
+test_ros2_control_launch.py runs it with the default stream (trajectory),
+test_ros2_control_forward_launch.py with ros2_control_stream:=forward. One launch each
+(joy:=false rviz:=false; the pad is this test's Joy on /snake/joy); test_1 and test_3 are
+here, test_2 (what reaches sim_node, which differs by stream) in each file.
+"""
+
+import threading
+import time
+
+from control_env import controller_states
+import ros_env
+
+NS = '/snake'
+DEADMAN, OMEGA_AXIS = 9, 1        # config/teleop/game_controller.yaml
+SERVO_MAX_SPEED_RAD_S = 6.0       # config/snake.yaml servo_max_speed_rad_s
+STAMP_SLACK_S = 0.05              # how late a command's stamp may be (see test_3)
+CM = f'{NS}/controller_manager'
+FORWARD = ('forward_position_controller', 'forward_velocity_controller')
+TRAJECTORY = ('gait_trajectory_controller',)
+JTC = 'joint_trajectory_controller'
+
+
+def stamp_s(msg):
+    """Return a stamped message's header stamp, s."""
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+class Ros2ControlCases:
+    """Tests 1 and 3, for the stream of STREAM (its controllers; OTHER: the other stream's)."""
+
+    STREAM: tuple[str, ...] = ()
+    OTHER: tuple[str, ...] = ()
+
+    @classmethod
+    def setUpClass(cls):
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState, Joy
+        cls.ros = ros_env.Listener('snake_ros2_control_test')
+        qos = ros_env.best_effort(5000)
+        cls.hw = cls.ros.listen(JointState, f'{NS}/joint_commands', qos)
+        cls.gait = cls.ros.listen(JointState, f'{NS}/gait/joint_commands', qos)
+        cls.states = cls.ros.listen(JointState, f'{NS}/joint_states', qos)
+        cls.gait_state = cls.ros.listen(JointState, f'{NS}/gait/state')
+        cls.body = cls.ros.listen(Odometry, f'{NS}/body/odom')
+        cls.joy = cls.ros.node.create_publisher(Joy, f'{NS}/joy', 10)
+        cls.deadman = threading.Event()
+        cls._stop = threading.Event()
+        cls._pad = threading.Thread(target=cls._pad_loop, daemon=True)
+        cls._pad.start()
+
+    @classmethod
+    def _pad_loop(cls):
+        from sensor_msgs.msg import Joy
+        while not cls._stop.is_set():
+            msg = Joy()
+            msg.axes = [0.0] * 8
+            msg.buttons = [0] * 16
+            if cls.deadman.is_set():
+                msg.buttons[DEADMAN] = 1
+                msg.axes[OMEGA_AXIS] = 1.0
+            cls.joy.publish(msg)
+            time.sleep(0.05)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls._stop.set()
+        cls._pad.join(2.0)
+        cls.ros.close()
+
+    def _latest(self, got):
+        with self.ros.lock:
+            return got[-1][1] if got else None
+
+    def _omega(self):
+        s = self._latest(self.gait_state)
+        return dict(zip(s.name, s.position))['omega'] if s else None
+
+    def _x(self):
+        return self._latest(self.body).pose.pose.position.x
+
+    def _positions(self):
+        s = self._latest(self.states)
+        return dict(zip(s.name, s.position))
+
+    def test_1_controllers_up_and_the_pad_drives_through_controller_manager(self):
+        self.assertIs(self.ros.wait_for_nodes(
+            NS, {'sim_node', 'gait_node', 'controller_manager', 'robot_state_publisher',
+                 'teleop_node'}), True)
+        want = {'joint_state_broadcaster': 'active', JTC: 'inactive'}
+        want.update(dict.fromkeys(self.STREAM, 'active'))
+        want.update(dict.fromkeys(self.OTHER, 'inactive'))
+        deadline = time.monotonic() + 90.0
+        states = {}
+        while time.monotonic() < deadline:
+            states = controller_states()
+            if all(states.get(k) == v for k, v in want.items()):
+                break
+            time.sleep(1.0)
+        self.assertEqual({k: states.get(k) for k in want}, want)
+        # joint_commands to sim_node come from the hardware, not from gait_node.
+        self.assertTrue(self.ros.wait_for(lambda: self.body and self.states, 30.0))
+        pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')
+        self.assertEqual([p.node_name for p in pubs],
+                         ['topic_based_ros2_control_snake'], pubs)
+        before = self._x()
+        self.deadman.set()
+        self.assertTrue(self.ros.wait_for(lambda: (self._omega() or 0.0) > 1.0, 20.0))
+        time.sleep(6.0)
+        self.assertGreater(self._x() - before, 0.05)
+        hw = self._latest(self.hw)
+        self.assertEqual(len(hw.position), 16)
+        self.assertEqual(len(hw.velocity), 16)   # the gait's velocities go through too
+        self.assertGreater(max(abs(v) for v in hw.velocity), 0.1)
+
+    def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
+        from builtin_interfaces.msg import Duration
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+        self.assertTrue(self.deadman.is_set())
+        with self.ros.lock:
+            m0 = len(self.hw)
+        names = list(self._latest(self.hw).name)
+        swing = max(abs(v) for v in self._positions().values())
+        self.assertGreater(swing, 0.2)             # in the gait, mid-wave
+        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', *self.STREAM,
+                     '--activate', JTC, timeout=30.0)
+        pub = self.ros.node.create_publisher(JointTrajectory,
+                                             f'{NS}/{JTC}/joint_trajectory', 10)
+        self.assertTrue(self.ros.wait_for(lambda: pub.get_subscription_count() > 0, 10.0))
+        home = JointTrajectory()
+        home.joint_names = names
+        home.points = [JointTrajectoryPoint(positions=[0.0] * len(names),
+                                            velocities=[0.0] * len(names),
+                                            time_from_start=Duration(sec=2))]
+        # The controller's subscription may not have matched this new publisher when the
+        # first message goes out (the publisher sees it first; a volatile sample is then
+        # lost): again until the joints leave the gait's pose (a CI run saw it never move).
+        for _attempt in range(5):
+            pub.publish(home)
+            if self.ros.wait_for(
+                    lambda: max(abs(v) for v in self._positions().values()) < 0.8 * swing, 2.0):
+                break
+        self.assertTrue(self.ros.wait_for(
+            lambda: max(abs(v) for v in self._positions().values()) < 0.05, 15.0),
+            self._positions())
+        time.sleep(1.0)
+        # The gait keeps its phase but sends nothing while its controller is inactive.
+        with self.ros.lock:
+            h0 = len(self.hw)
+        time.sleep(1.0)
+        with self.ros.lock:
+            held = {tuple(m.position) for _t, m in self.hw[h0:]}
+        # (the hardware skips an update whose commands equal the joints' state)
+        self.assertLessEqual(held, {tuple([0.0] * len(names))})
+        ros_env.ros2('control', 'switch_controllers', '-c', CM, '--deactivate', JTC,
+                     '--activate', *self.STREAM, timeout=30.0)
+        self.assertTrue(self.ros.wait_for(
+            lambda: max(abs(v) for v in self._positions().values()) > 0.2, 15.0))
+        time.sleep(2.0)
+        with self.ros.lock:
+            hw = [m for _t, m in self.hw[m0:]]
+        # No commanded joint faster than the servo between two commands. Their stamps are
+        # sim time at a controller_manager update, as the node last heard /clock: each can
+        # be late by up to an update period plus a /clock period (more on a loaded machine),
+        # allowed for with STAMP_SLACK_S. Mid-wave some joint is about alpha (0.52 rad) from
+        # home: a jump to the gait's pose would be 8 rad/s or more by this measure.
+        self.assertGreater(len(hw), 100)
+        worst = 0.0
+        for a, b in zip(hw, hw[1:]):
+            step = max(abs(p - q) for p, q in zip(b.position, a.position))
+            worst = max(worst, step / (abs(stamp_s(b) - stamp_s(a)) + STAMP_SLACK_S))
+        self.assertLessEqual(worst, SERVO_MAX_SPEED_RAD_S + 1e-6, worst)
+        self.deadman.clear()

@@ -1,0 +1,110 @@
+# Copyright 2026 snake_robot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+sim.launch.py ros2_control:=true ros2_control_stream:=forward (issue 21).
+
+The gait's ticks to the forward pair (forward_position_controller,
+forward_velocity_controller).
+
+As test_ros2_control_launch.py (ros2_control_cases.Ros2ControlCases: the controllers, the
+pad through controller_manager, the switch to a go-home trajectory and back with no joint
+faster than the servo), with the forward pair active and gait_trajectory_controller
+inactive; its test_2: every gait tick reaches sim_node through controller_manager,
+positions and velocities as the gait computed them, stamped at the controller_manager
+update that took it, no earlier than the tick and within a bound.
+"""
+
+import time
+import unittest
+
+from control_env import control_missing
+import pytest
+import ros_env
+
+
+if ros_env.ros_missing():
+    pytest.skip(ros_env.ros_missing(), allow_module_level=True)
+if control_missing():
+    pytest.skip(control_missing(), allow_module_level=True)
+
+import launch  # noqa: E402, I100
+from launch.actions import IncludeLaunchDescription  # noqa: E402
+from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
+import launch_testing  # noqa: E402
+import launch_testing.actions  # noqa: E402
+from ros2_control_cases import FORWARD, Ros2ControlCases, stamp_s, TRAJECTORY  # noqa: E402
+
+
+@pytest.mark.launch_test
+def generate_test_description():
+    sim = IncludeLaunchDescription(
+        PythonLaunchDescriptionSource(ros_env.launch_file('sim.launch.py')),
+        launch_arguments={'joy': 'false', 'rviz': 'false', 'ros2_control': 'true',
+                          'ros2_control_stream': 'forward'}.items())
+    return launch.LaunchDescription([sim, launch_testing.actions.ReadyToTest()])
+
+
+class TestRos2ControlForwardLaunch(Ros2ControlCases, unittest.TestCase):
+
+    STREAM, OTHER = FORWARD, TRAJECTORY
+
+    def test_2_every_tick_reaches_sim_node_as_computed_and_in_time(self):
+        self.assertTrue(self.deadman.is_set())
+        with self.ros.lock:
+            n0, m0 = len(self.gait), len(self.hw)
+        time.sleep(4.0)
+        with self.ros.lock:
+            gait = [m for _t, m in self.gait[n0:]]
+            hw = [m for _t, m in self.hw[m0:]]
+        self.assertGreater(len(gait), 100)
+        first = {}
+        for m in hw:
+            first.setdefault(tuple(m.position), m)
+        delays, missing, paired_late = [], 0, 0
+        previous = gait[4]
+        for g in gait[5:-5]:       # the ends may fall outside the window
+            h, before, previous = first.get(tuple(g.position)), previous, g
+            if h is None:
+                missing += 1
+                continue
+            # Velocities come through a second controller: DDS keeps no order between the
+            # two topics, so an update can take a tick's positions before its velocities
+            # (then it sends the previous tick's). Anything else is a defect.
+            if list(h.velocity) != list(g.velocity):
+                self.assertTrue(before is not None and
+                                list(h.velocity) == list(before.velocity), (h, g))
+                paired_late += 1
+            delays.append(stamp_s(h) - stamp_s(g))
+        self.assertLessEqual(paired_late, len(gait) // 5, f'{paired_late} of {len(gait)} '
+                             "ticks went out with the previous tick's velocities")
+        # Every tick, exactly as computed (a dropped one would be a missing position).
+        self.assertLessEqual(missing, 2, f'{missing} of {len(gait)} ticks never reached')
+        # Stamped by the controller_manager's update, in time for sim_node to
+        # follow it (it trusts stamps up to 0.25 s either side of its clock). Each process
+        # reads sim time from /clock (240 Hz) as it reaches it, so two processes' clocks differ
+        # by their delivery: a CI run saw the update's stamp two clock ticks (8.3 ms) before
+        # the gait's. Allowed: 50 ms before (a fifth of what sim_node trusts), and the median
+        # not before the tick.
+        delays.sort()
+        self.assertGreater(delays[0], -0.05, delays[:5])
+        self.assertGreaterEqual(delays[len(delays) // 2], -1e-6, delays[:5])
+        self.assertLess(delays[len(delays) // 2], 0.1, delays[-5:])
+
+
+@launch_testing.post_shutdown_test()
+class TestShutdown(unittest.TestCase):
+
+    def test_every_process_exits_0_without_a_traceback(self, proc_info, proc_output):
+        ros_env.assert_clean_exit(proc_info, proc_output, self)
