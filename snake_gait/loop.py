@@ -58,7 +58,7 @@ ImuQueued = tuple[float, float | None, float]
 
 
 class LogLine(typing.NamedTuple):
-    """One line for the node's logger: level 'info' or 'warning', and the text."""
+    """One line for the node's logger: level 'info', 'warning' or 'error', and the text."""
 
     level: str
     text: str

@@ -31,7 +31,7 @@ CORES = (
     'snake_gait.commands', 'snake_gait.correction_tables', 'snake_common.resources',
     'snake_gait.loop', 'snake_gait.registry', 'snake_common.renamed', 'snake_common.fields',
     'snake_sim.physics.sim', 'snake_sim.physics.sensors', 'snake_sim.physics.ground',
-    'snake_sim.physics.scene', 'snake_sim.physics.params',
+    'snake_sim.physics.scene', 'snake_sim.physics.params', 'snake_sim.physics.loop',
     'snake_driver.protocols', 'snake_driver.link', 'snake_driver.calibration',
     'snake_driver.commands',
 )
