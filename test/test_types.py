@@ -23,13 +23,15 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-# The cores: the gait, the simulation's physics and the driver (no rclpy in any of them).
+# The cores: the gait, the seek node's loop, the simulation's physics and the driver (no
+# rclpy in any of them).
 CORES = (
     'snake_gait.params', 'snake_gait.generator', 'snake_gait.serpenoid',
     'snake_gait.corrections', 'snake_gait.correction_modes', 'snake_gait.adaptive',
     'snake_common.joints', 'snake_common.validation', 'snake_common.quaternion',
     'snake_gait.commands', 'snake_gait.correction_tables', 'snake_common.resources',
-    'snake_gait.loop', 'snake_gait.registry', 'snake_common.renamed', 'snake_common.fields',
+    'snake_gait.loop', 'snake_seek.loop', 'snake_gait.registry', 'snake_common.renamed',
+    'snake_common.fields',
     'snake_sim.physics.sim', 'snake_sim.physics.sensors', 'snake_sim.physics.ground',
     'snake_sim.physics.scene', 'snake_sim.physics.params',
     'snake_driver.protocols', 'snake_driver.link', 'snake_driver.calibration',
