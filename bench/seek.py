@@ -15,12 +15,13 @@
 """
 Go to the can, measured: seeded starts x head-correction modes, and the detector's time.
 
-Each run is `snake-sim --task seek --seed N --correction MODE` (snake_sim.evaluation.seek_task, in
-process: the gait at 50 Hz on the realistic head IMU, the camera at 15 fps 160x120, the
-detector and the seek behaviour), the can 2-4 m away up to 60 deg off the start heading,
-five distractors, a random start pose. Success: arrived within --duration-s (90 s) of sim time
-with the true gap within the stop distance + 0.15 m. Then the detector alone: ms per
-160x120 frame over frames rendered along a run (p50, p99), with nothing else running.
+Each run is `snake-sim --task seek --seed N --correction MODE` (snake_sim.evaluation.seek_task,
+in process: the gait at 50 Hz on the realistic head IMU, the camera at 15 fps 160x120, the
+detector, and seek_node's own loop, snake_seek.loop.SeekLoop, at its rate_hz of 20 Hz), the
+can 2-4 m away up to 60 deg off the start heading, five distractors, a random start pose.
+Success: arrived within --duration-s (90 s) of sim time with the true gap within the stop
+distance + 0.15 m. Then the detector alone: ms per 160x120 frame over frames rendered along
+a run (p50, p99), with nothing else running.
 
     python bench/seek.py                                  # 20 starts x off, tuned, feedback
     python bench/seek.py --starts 5 --modes tuned --jobs 2

@@ -110,6 +110,23 @@ def test_the_same_seed_gives_the_same_run():
     assert a.report['detection_rate'] == b.report['detection_rate'] > 0.0
 
 
+def test_the_seek_commands_the_gait_at_seek_nodes_rate_not_at_every_gait_tick():
+    # seek_node's own loop at its rate_hz: at 2 Hz the first command (and the gait's start)
+    # comes at 0.5 s, at the default 20 Hz within the first tenth of a second.
+    from snake_seek.node_settings import SeekNodeSettings
+    from snake_sim.evaluation.seek_task import run_seek, SeekTask
+    layout = fixed_layout(2.0, 0.0)
+    starts = {}
+    for rate in (2.0, 20.0):
+        task = SeekTask(layout=layout, mode='kinematic', duration_s=1.5, profile='ideal',
+                        node=SeekNodeSettings(enabled=True, rate_hz=rate))
+        r = run_seek(task).report
+        assert r['params']['seek_node']['rate_hz'] == rate
+        starts[rate] = r['gait_start_s']
+    assert 0.5 <= starts[2.0] < 0.6
+    assert starts[20.0] < 0.15
+
+
 def test_distractors_in_view_are_not_taken_for_the_can():
     # The can behind the snake, a wall of green boxes ahead: it searches (turning), and
     # every detection it makes on the way is the can, not a box.

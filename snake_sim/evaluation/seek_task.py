@@ -24,12 +24,17 @@ The seek task in one process: find the red can with the head camera and drive to
 
 What runs is the ROS pipeline's loop (snake_sim.evaluation.episode.run_episode with
 pipeline=True: the gait at 50 Hz on the modelled head IMU of the profile, realistic by
-default, the servos following each command) plus, at each gait tick, what target_node and
-seek_node do: the head camera rendered at camera_rate_hz, snake_seek's detector on the
-frame, the seek behaviour's command into the gait (omega, alpha, gamma, as gait/command
-would). The behaviour is enabled at t = 0; the run ends a second after it reports 'arrived',
-or at duration_s. Ground truth comes from the simulator: the can's true bearing from the
-head camera and the true gap between the camera and the can's side.
+default, the servos following each command) plus what target_node and seek_node do: at the
+gait ticks, the head camera rendered at camera_rate_hz and snake_seek's detector on the
+frame, a found target's point (target_node's PointStamped, stamped with the frame's time)
+into seek_node's own loop (snake_seek.loop.SeekLoop, with seek_node's settings); at that
+loop's ticks, rate_hz on the sim clock (20 Hz by default, not every gait tick), its gait
+command into the gait (omega, alpha, gamma, as gait/command would). The seek ticks due
+before the next gait tick run after this gait tick's frame, and their command reaches the
+gait at that next tick (a seek tick at the same time as a gait tick runs after it).
+The seek is enabled at t = 0; the run ends a second after it reports 'arrived', or at
+duration_s. Ground truth comes from the simulator: the can's true bearing from the head
+camera and the true gap between the camera and the can's side.
 
 report.json: reached (arrived, with the true gap within stop_distance_m +-
 REACH_TOLERANCE_M, never touching the can), time_to_reach_s (from t = 0, the gait's
@@ -50,7 +55,9 @@ import typing
 import numpy as np
 
 from snake_common.validation import in_range, one_of
-from snake_seek.behaviour import SeekBehaviour, SeekParams, STATES
+from snake_seek.behaviour import SeekParams, STATES
+from snake_seek.loop import SeekLoop
+from snake_seek.node_settings import SeekNodeSettings
 # snake_sim.physics.seek_scene (pybullet) is imported where it is used: snake-sim's parser imports
 # this module for its options, and pybullet's import prints a banner.
 
@@ -70,8 +77,10 @@ class SeekTask:
     layout: a snake_sim.physics.seek_scene.SeekLayout; mode: the head correction ('off',
     'kinematic', 'tuned', 'feedback'); profile: the sensor profile ('ideal' or a name in
     config/profiles); duration_s: the most sim time, s; camera_rate_hz, camera_width_px,
-    camera_height_px: the head camera as the detector gets it; seek: SeekParams;
-    detector_config: the detector's YAML ('' = config/seek/red_can.yaml).
+    camera_height_px: the head camera as the detector gets it; seek: SeekParams; node:
+    seek_node's other settings (SeekNodeSettings: rate_hz, target_timeout_s; enabled, true
+    here by default: the seek starts at t = 0); detector_config: the detector's YAML ('' =
+    config/seek/red_can.yaml).
     """
 
     layout: typing.Any            # a snake_sim.physics.seek_scene.SeekLayout
@@ -82,6 +91,7 @@ class SeekTask:
     camera_width_px: int = 160
     camera_height_px: int = 120
     seek: SeekParams = SeekParams()
+    node: SeekNodeSettings = SeekNodeSettings(enabled=True)
     detector_config: str = ''
 
     def __post_init__(self):
@@ -118,13 +128,17 @@ class SeekResult:
     path: dict
 
 
-class _SeekLoop:
-    """The per-tick work: camera, detector, behaviour, gait command, ground truth."""
+class _SeekRun:
+    """The per-gait-tick work: camera, detector, seek_node's loop, gait command, ground truth."""
 
-    def __init__(self, task, detector, record_frames):
+    def __init__(self, task, detector, record_frames, gait_rate_hz):
         self.task = task
         self.detector = detector
-        self.behaviour = SeekBehaviour(task.seek)
+        self.seek = SeekLoop(task.seek, task.node)
+        # seek_node's timer on the sim clock: ticks at whole periods, in integer ns.
+        self.period_ns = int(round(1e9 * self.seek.period_s))
+        self.next_tick_ns = self.period_ns
+        self.gait_period_ns = int(round(1e9 / gait_rate_hz))     # on_step comes at its ticks
         self.record_frames = record_frames
         self.can_xy = task.layout.can_xy
         self.k = None
@@ -149,7 +163,7 @@ class _SeekLoop:
         self.k = np.array(camera_info_matrices(p.camera_width_px, p.camera_height_px,
                                                p.camera_hfov_rad)[0])
         self.half_fov = p.camera_hfov_rad / 2.0
-        self.behaviour.enable(0.0)
+        self.seek.start(0.0)
 
     def __call__(self, sim, out, gen):
         target_bearing_rad, target_gap_m = self._truth
@@ -168,15 +182,31 @@ class _SeekLoop:
             if self.record_frames:
                 self.frames.append(self._draw(img, detection))
                 self.frame_times.append(t)
+        if detection is not None and detection.found:
+            # What target_node publishes (only found targets), stamped with the frame's time,
+            # as seek_node unpacks it.
+            stamp_ns = int(round(t * 1e9))
+            x, y, z = (float(v) for v in detection.point_optical_m())
+            self.seek.target(x, y, z, stamp_ns // 10**9, stamp_ns % 10**9, t)
         if self.gait_start_s is None and out.omega > 0.05:
             self.gait_start_s = t    # the gait's own start-up (e.g. the gyro bias wait) done
-        cmd = self.behaviour.step(t, detection)
-        gen.command(omega=cmd.omega, alpha=cmd.alpha, gamma=cmd.gamma)
+        # This gait tick's time: on_step comes in the physics step before the one that
+        # passes it (snake_sim.evaluation.episode._PipelineTick.before_step).
+        g = self.gait_period_ns
+        tick_ns = -(-(int(round(t * 1e9)) - 1) // g) * g
+        while self.next_tick_ns < tick_ns + g:
+            seek_s = self.next_tick_ns * 1e-9
+            cmd = self.seek.tick(seek_s).command
+            self.next_tick_ns += self.period_ns
+            if cmd is not None:
+                # gait/command into gait_node: applied from the gait's next tick.
+                gen.command(omega=cmd.omega, alpha=cmd.alpha, gamma=cmd.gamma)
+            if self.seek.state == 'arrived' and self.arrived_s is None:
+                self.arrived_s, self.arrived_gap_m = seek_s, gap
         com = sim.com_position
         head = sim.head_position
-        self.ticks.append((t, com[0], com[1], head[0], head[1], gap, STATES.index(cmd.state)))
-        if cmd.state == 'arrived' and self.arrived_s is None:
-            self.arrived_s, self.arrived_gap_m = t, gap
+        self.ticks.append((t, com[0], com[1], head[0], head[1], gap,
+                           STATES.index(self.seek.state)))
         return self.arrived_s is not None and t >= self.arrived_s + AFTER_ARRIVAL_S
 
 
@@ -189,12 +219,13 @@ def run_seek(task, *, video=False, progress=None):
     """
     from snake_common.resources import resolve
     from snake_seek.detector import load_detector
-    from snake_sim.evaluation.episode import run_episode
+    from snake_sim.evaluation.episode import PIPELINE_COMMAND_RATE_HZ, run_episode
     detector = load_detector(resolve(task.detector_config, 'seek/red_can.yaml'))
-    loop = _SeekLoop(task, detector, video)
+    loop = _SeekRun(task, detector, video, PIPELINE_COMMAND_RATE_HZ)
     sp = task.sim_params()
     wall0 = time.perf_counter()
     res = run_episode(task.gait_params(), sp, task.duration_s, pipeline=True,
+                      command_rate_hz=PIPELINE_COMMAND_RATE_HZ,
                       on_start=loop.start, on_step=loop, progress=progress,
                       metrics_fn=lambda series, frames, frame_times: {})
     wall = time.perf_counter() - wall0
@@ -265,6 +296,7 @@ def _report(task, loop, sim_s, wall_s, sp):
                               'height_px': sp.camera_height_px,
                               'hfov_deg': math.degrees(sp.camera_hfov_rad)},
                    'seek': dataclasses.asdict(task.seek),
+                   'seek_node': dataclasses.asdict(task.node),
                    'detector_config': task.detector_config or 'seek/red_can.yaml',
                    'reach_tolerance_m': REACH_TOLERANCE_M},
     }
