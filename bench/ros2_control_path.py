@@ -271,9 +271,10 @@ def main(argv=None):
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
     modes = [m for m in args.modes.split(',') if m]
     paths = [p for p in args.paths.split(',') if p]
-    results = {}
-    rows = []
+    runs: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    rows: list[dict] = []
     load_start = os.getloadavg()
+    revision = _git_revision()    # of what runs (the installed build's source, if the same)
     print(f'sim.launch.py in real time on {"/clock" if args.sim_time else "the system clock"}, '
           f'thesis gait, {args.warmup:g} s warm-up then '
           f'{args.measure:g} s measured (sim time), controller_manager update_rate '
@@ -303,7 +304,7 @@ def main(argv=None):
             return 1
         peak = data['head_yaw_rate_deg_s']['peak']
         speed = data['speed_m_s']
-        results.setdefault((path, mode), []).append((peak, speed))
+        runs.setdefault((path, mode), []).append((peak, speed))
         rows.append({'path': path, 'mode': mode, 'repeat': rep, 'peak_deg_s': peak,
                      'speed_m_s': speed,
                      'real_time_factor': data.get('real_time_factor'),
@@ -321,7 +322,7 @@ def main(argv=None):
           '| speed vs direct |')
     print('|---|---|---|---|---|---|---|')
     # Each cell: the run of median peak (of --repeats), its speed with it.
-    results = {k: sorted(v)[len(v) // 2] for k, v in results.items()}
+    results = {k: sorted(v)[len(v) // 2] for k, v in runs.items()}
     for path in paths:
         off = results.get((path, 'off'))
         for mode in modes:
@@ -336,7 +337,7 @@ def main(argv=None):
                   f'{"" if dx is None else f"{100 * dx:.0f} %"} | '
                   f'{"" if dv is None else f"{100 * dv:+.1f} %"} |' if x else
                   f'| {path} | {mode} | {peak:.2f} | | {speed:.4f} | | |')
-    summary = {'date': time.strftime('%Y-%m-%d'), 'revision': _git_revision(),
+    summary = {'date': time.strftime('%Y-%m-%d'), 'revision': revision,
                'clock': '/clock' if args.sim_time else 'system', 'update_rate_hz':
                args.update_rate, 'warmup_s': args.warmup, 'measure_s': args.measure,
                'load_average': [round(x, 2) for x in (*load_start, *os.getloadavg())],

@@ -358,9 +358,9 @@ def ros2_control_arguments():
             'ros2_control_stream', default_value='trajectory',
             choices=['forward', 'trajectory'],   # ROS2_CONTROL_STREAMS (test_launch_files)
             description='ros2_control: how the gait reaches the hardware. trajectory '
-                        '(the default): gait_trajectory_controller (a segment per gait tick, sampled at '
-                        "every update: each update sends the gait's target for its own "
-                        'time); forward: forward_position_controller and '
+                        '(the default): gait_trajectory_controller (a segment per gait '
+                        "tick, sampled at every update: each update sends the gait's "
+                        'target for its own time); forward: forward_position_controller and '
                         "forward_velocity_controller (each update sends the newest tick's "
                         'targets as they are, on average half an update late). The other '
                         'stays loaded, inactive (docs/ros2_control.md)'),

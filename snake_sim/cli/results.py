@@ -505,6 +505,81 @@ def table_revision(meta):
     return meta.get('git_revision')
 
 
+ROS2_CONTROL_FIGURES = 'ros2_control_path.json'   # in OUT/results/, from the bench
+
+
+def markdown_ros2_control(summary):
+    """
+    Return the page's lines for the runs through controller_manager, [] without a summary.
+
+    summary: what bench/ros2_control_path.py --json wrote (it needs the bench's Jazzy with
+    ros2_control, so make results renders the committed figures and does not re-run them).
+    Each cell is the median peak of the bench's rounds; x is off / mode in the same path,
+    and "of direct" is that x against the direct path's.
+    """
+    rows = (summary or {}).get('rows') or []
+    if not rows:
+        return []
+    cells: dict = {}
+    for r in rows:
+        cells.setdefault((r['path'], r['mode']), []).append(r)
+
+    def median(key):
+        runs = sorted(cells[key], key=lambda r: r['peak_deg_s'])
+        return runs[len(runs) // 2]
+
+    def ms(q, scale):
+        return f'{scale * q["median"]:.1f} / {scale * q["p95"]:.1f}' if q else ''
+    paths = list(dict.fromkeys(r['path'] for r in rows))
+    modes = list(dict.fromkeys(r['mode'] for r in rows))
+    n = summary.get('repeats', 1)
+    load = summary.get('load_average') or []
+    lines = ['## Through controller_manager (ros2_control)', '',
+             f'Measured by `bench/ros2_control_path.py` on {summary.get("date", "?")} at '
+             f'revision {summary.get("revision") or "?"} ({summary.get("machine_cpus", "?")} '
+             f'cores, load average {load[0] if load else "?"} at the start, other jobs beside '
+             'it); `make results` does not re-run it (it needs the Jazzy bench with '
+             'ros2_control) and renders the committed figures, docs/results/'
+             f'{ROS2_CONTROL_FIGURES}. sim.launch.py in real time as separate processes, every '
+             f'node on the {summary.get("clock", "system")} clock, thesis gait, '
+             f'{summary.get("warmup_s", 20):g} s warm-up then {summary.get("measure_s", 12):g} '
+             "s measured, realistic defaults of sim.yaml, flat scene; the head's yaw rate from "
+             "sim_node's report (the simulation's ground truth: the robot has no such sensor). "
+             "direct: gait_node's joint_commands to sim_node; trajectory (the default with "
+             "ros2_control:=true) and forward: gait_node -> the stream's controllers -> "
+             'TopicBasedSystem -> sim_node, controller_manager at 100 Hz. Each cell is the run '
+             f'of median peak of {n} round{"s" if n != 1 else ""}; delay and error: every '
+             "command the hardware sent against the gait's target for its stamp (median / 95th "
+             'percentile). [ros2_control.md](ros2_control.md#measured) explains the figures.',
+             '',
+             '| path | mode | peak deg/s (10 Hz) | runs | x off | of the direct x | speed m/s | '
+             'speed vs direct | delay ms | error mrad |',
+             '|---|---|---|---|---|---|---|---|---|---|']
+    for path in paths:
+        for mode in modes:
+            if (path, mode) not in cells:
+                continue
+            r = median((path, mode))
+            peaks = sorted(c['peak_deg_s'] for c in cells[(path, mode)])
+            spread = (f'{peaks[0]:.2f} - {peaks[-1]:.2f}' if len(peaks) > 1 else '')
+            x = of_direct = vs_direct = ''
+            if (path, 'off') in cells and r['peak_deg_s']:
+                xv = median((path, 'off'))['peak_deg_s'] / r['peak_deg_s']
+                x = f'{xv:.1f}'
+                if path != 'direct' and ('direct', mode) in cells and \
+                        ('direct', 'off') in cells:
+                    dx = (median(('direct', 'off'))['peak_deg_s'] /
+                          median(('direct', mode))['peak_deg_s'])
+                    of_direct = f'{100 * xv / dx:.0f} %' if mode != 'off' else ''
+            if path != 'direct' and ('direct', mode) in cells:
+                dv = r['speed_m_s'] / median(('direct', mode))['speed_m_s'] - 1.0
+                vs_direct = f'{100 * dv:+.1f} %'
+            lines.append(f'| {path} | {mode} | {r["peak_deg_s"]:.2f} | {spread} | {x} | '
+                         f'{of_direct} | {r["speed_m_s"]:.4f} | {vs_direct} | '
+                         f'{ms(r.get("delay_s"), 1e3)} | {ms(r.get("error_rad"), 1e3)} |')
+    return lines + ['']
+
+
 def write_markdown(path, table, data):
     """Write docs/results.md from the data snake-results measured."""
     meta = data['table']
@@ -521,6 +596,10 @@ def write_markdown(path, table, data):
         '',
     ]
     lines += markdown_nodes(data)
+    figures = os.path.join(os.path.dirname(path), 'results', ROS2_CONTROL_FIGURES)
+    if os.path.exists(figures):
+        with open(figures) as f:
+            lines += markdown_ros2_control(json.load(f))
     lines += ['## In-process', '',
               'Gait and simulation in one process, the gait stepped at the physics rate (240 '
               'Hz) with the exact head yaw: the model the table was tuned in, not the path '
