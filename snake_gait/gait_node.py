@@ -54,8 +54,8 @@ from snake_gait.messages import gait_state, joint_commands, rclpy_types
 from snake_gait.messages import STATE_NAMES  # noqa: F401 - gait/state's names, as before
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.params import GaitParams
-from snake_gait.ros2_control import controller_order, Fade, reorder, resume_fade
-from snake_gait.ros2_control import stream_segment
+from snake_gait.ros2_control import controller_order, Fade, forward_step, reorder
+from snake_gait.ros2_control import resume_fade, stream_segment
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -249,6 +249,7 @@ class GaitNode(Node):
             self.destroy_publisher(pub)
         self._ctrl_pubs = {}
         self._last_stream = None
+        self._last_forward = None     # the last forward command's positions (forward_step)
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         for key, msg_type in (('forward_command_topic', Float64MultiArray),
                               ('forward_velocity_topic', Float64MultiArray),
@@ -261,14 +262,21 @@ class GaitNode(Node):
         if not self._ctrl_pubs:
             return
         order = self._ctrl_order
-        positions = reorder(cmd.position, order)
         if self._ctrl_active:
+            positions, velocities = reorder(cmd.position, order), reorder(cmd.velocity, order)
+            if 'forward_command_topic' in self._ctrl_pubs:
+                # No joint further from the last forward command than the servo goes in a
+                # tick (a late tick would be a step: the controller holds the last command).
+                positions, velocities = forward_step(
+                    self._last_forward, positions, velocities,
+                    self._params.servo_max_speed_rad_s, 1.0 / self._settings.rate_hz)
+                self._last_forward = positions
             # Velocities first: a controller_manager update between the two messages then
             # sends the new velocities with the old positions (the same command re-sent),
             # not new positions with old velocities.
             pub = self._ctrl_pubs.get('forward_velocity_topic')
             if pub is not None:
-                pub.publish(Float64MultiArray(data=reorder(cmd.velocity, order)))
+                pub.publish(Float64MultiArray(data=velocities))
             pub = self._ctrl_pubs.get('forward_command_topic')
             if pub is not None:
                 pub.publish(Float64MultiArray(data=positions))
@@ -387,6 +395,7 @@ class GaitNode(Node):
         else:
             self._resume_pending = True
             self._fade = None
+            self._last_forward = None     # the resume starts from the joints, not from it
             self.get_logger().info(f'{name} is not active: its stream paused; it resumes from '
                                    'joint_states')
 

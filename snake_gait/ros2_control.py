@@ -80,6 +80,33 @@ def resume_fade(hold, now_s, limit_rad, max_speed_rad_s):
     return Fade(tuple(float(h) for h in hold), now_s + RESUME_DELAY_S, duration_s)
 
 
+def forward_step(previous, positions, velocities, max_speed_rad_s, period_s):
+    """
+    Return (positions, velocities) of a forward command no faster than the servo from the last.
+
+    A forward controller holds the newest command until the next: after a tick that came
+    late (gait_node starved by a loaded machine; controller_manager runs at real-time
+    priority and is not), the gait's new pose would be one step away, faster than the servo.
+    Here each command moves no joint further from previous than max_speed_rad_s x period_s
+    (the servo in one gait tick), and the stream catches up with the gait over the next
+    ticks; a joint so held gets the servo's speed toward the gait as its velocity.
+    previous: the last command sent (None: the first one, sent as it is).
+    """
+    if previous is None:
+        return list(positions), list(velocities)
+    max_step = max_speed_rad_s * period_s
+    out_p, out_v = [], []
+    for p, v, q in zip(positions, velocities, previous):
+        step = p - q
+        if abs(step) > max_step:
+            out_p.append(q + math.copysign(max_step, step))
+            out_v.append(math.copysign(max_speed_rad_s, step))
+        else:
+            out_p.append(p)
+            out_v.append(v)
+    return out_p, out_v
+
+
 def controller_order(controller_joints, gait_joints):
     """
     Return the index into gait_joints of each name of controller_joints, in its order.

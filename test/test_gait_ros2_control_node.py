@@ -31,8 +31,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from snake_gait.commands import default_cmd_vel_gains  # noqa: E402
 from snake_gait.gait_node import GaitNode  # noqa: E402
-from snake_gait.ros2_control import controller_order, stream_error  # noqa: E402
-from snake_gait.ros2_control import resume_fade, stream_segment  # noqa: E402
+from snake_gait.ros2_control import controller_order, forward_step  # noqa: E402
+from snake_gait.ros2_control import resume_fade, stream_error, stream_segment  # noqa: E402
 from snake_gait.ros2_control import STREAM_HORIZON_S  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
@@ -102,6 +102,52 @@ def test_off_by_default_then_both_shapes_in_controller_order(ros):
     assert len(fwd[-1].data) == len(ORDER)
     assert any(list(f.data) == pytest.approx([dict(zip(c.name, c.position))[n] for n in ORDER])
                for f in fwd[-3:] for c in cmds[-5:])
+
+
+def test_a_forward_command_moves_no_joint_further_than_the_servo_in_a_tick():
+    # The first command goes as it is; then each joint at most 6 rad/s x 20 ms = 0.12 rad
+    # from the last command, a held one with the servo's speed toward the gait.
+    assert forward_step(None, [0.5, -0.5], [1.0, 2.0], 6.0, 0.02) == ([0.5, -0.5], [1.0, 2.0])
+    pos, vel = forward_step([0.0, 0.0, 0.0], [0.05, 0.5, -0.3], [1.0, 2.0, 0.0], 6.0, 0.02)
+    assert pos[0] == 0.05 and vel[0] == 1.0                 # within a tick: as the gait has it
+    assert pos[1] == pytest.approx(0.12) and vel[1] == 6.0
+    assert pos[2] == pytest.approx(-0.12) and vel[2] == -6.0
+    # Caught up over the next ticks, the gait's own values again once within reach.
+    previous, target = [0.0], [0.5]
+    for _ in range(5):     # 0.12 rad a tick
+        previous, _v = forward_step(previous, target, [0.0], 6.0, 0.02)
+    assert previous == [0.5]
+
+
+def test_a_late_tick_is_no_step_on_the_forward_stream(ros):
+    # A tick 0.25 s late (this executor blocked, as a starved gait_node on a loaded machine):
+    # the gait's pose is far from the last command, and the forward controller would hold
+    # that command until the next; what gait_node sends it moves at the servo's speed.
+    import rclpy.node
+    make_node(ros, omega=3.9, alpha=0.7, servo_max_speed_rad_s=6.0,
+              forward_command_topic='forward_position_controller/commands',
+              forward_velocity_topic='forward_velocity_controller/commands')
+    cmds = ros.listen(JointState, 'joint_commands')
+    fwd = ros.listen(Float64MultiArray, 'forward_position_controller/commands')
+    assert ros.spin_until(lambda: len(fwd) > 60, 10.0)     # the gait at full amplitude
+    blocker = ros.add(rclpy.node.Node('blocker', context=ros.context))
+    blocked = []
+
+    def block():
+        if not blocked:
+            blocked.append(time.monotonic())
+            time.sleep(0.25)
+    blocker.create_timer(0.01, block)
+    n0 = len(cmds)
+    assert ros.spin_until(lambda: blocked and len(cmds) > n0 + 20, 10.0)
+    steps = [max(abs(a - b) for a, b in zip(m.position, p.position))
+             for p, m in zip(cmds[n0 - 1:], cmds[n0:])]
+    assert max(steps) > 0.2                 # the gait itself jumped after the late tick
+    sent = [max(abs(a - b) for a, b in zip(m.data, p.data)) for p, m in zip(fwd, fwd[1:])]
+    assert max(sent) <= 6.0 * 0.02 + 1e-9, max(sent)
+    # ... and caught up: the newest forward command is the gait's newest target again.
+    ros.spin_for(0.2)
+    assert list(fwd[-1].data) == list(cmds[-1].position)
 
 
 def test_a_streamed_segment_stops_at_the_joint_limit():

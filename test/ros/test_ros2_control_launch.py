@@ -90,6 +90,9 @@ class TestRos2ControlLaunch(Ros2ControlCases, unittest.TestCase):
         self.assertLess(rms[len(rms) // 2], 0.005, rms[-5:])
         self.assertGreater(max(abs(v) for m in hw[-10:] for v in m.velocity), 0.1)
 
+    def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
+        self.switch_to_go_home_and_back_with_no_step_above_the_servo_speed()
+
 
 @launch_testing.post_shutdown_test()
 class TestShutdown(unittest.TestCase):
