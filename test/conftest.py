@@ -42,6 +42,26 @@ def pytest_configure(config):
         config.addinivalue_line('markers', f'{marker}: {marker} tests')
 
 
+@pytest.fixture(autouse=True)
+def _signal_dispositions_kept():
+    """
+    Fail a test that leaves SIGINT or SIGTERM handled otherwise than it found them.
+
+    Every later subprocess inherits an ignored signal: a SIGINT left ignored here made the
+    snake-tune Ctrl-C tests of test_faults_signals hang in a clean-clone suite (the tool
+    keeps an ignored signal ignored, as it should). The disposition is put back either way.
+    """
+    import signal
+    before = {n: signal.getsignal(n) for n in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    changed = {n: h for n, h in ((n, signal.getsignal(n)) for n in before) if h != before[n]}
+    for n in changed:
+        if before[n] is not None:
+            signal.signal(n, before[n])
+    assert not changed, ('this test left ' + ', '.join(
+        f'{signal.Signals(n).name} = {h!r} (was {before[n]!r})' for n, h in changed.items()))
+
+
 @pytest.fixture
 def ros():
     """Yield a RosHarness: a private rclpy Context with its own executor."""

@@ -487,7 +487,11 @@ def _init_worker(counter):
 
 def _init_pool_worker(counter):
     """Set up a pool worker: Ctrl-C is the main process's to handle (it ends the pool)."""
+    # Spawned with SIGINT blocked (_Signals.starting): ignored from here on, and a Ctrl-C
+    # that came while this worker started, pending until now, is dropped with it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, 'pthread_sigmask'):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     _init_worker(counter)
 
 
@@ -516,8 +520,12 @@ class _Signals:
     the pool's shutdown then waits for: snake-tune hung after a Ctrl-C. Here a signal is
     only noted, and check() calls the handler that was installed before (Ctrl-C's
     KeyboardInterrupt, snake-tune's SIGTERM) between two waits. While the workers start
-    (spawned: Python from the start, SIG_IGN only in their initializer) SIGINT is ignored,
-    and an ignored signal stays ignored across exec, so no worker dies half-started.
+    (spawned: Python from the start, SIG_IGN only in their initializer) SIGINT is blocked
+    in the thread that spawns them, and the signal mask is kept across fork and exec: no
+    worker dies half-started, each drops a pending one when its initializer ignores SIGINT,
+    and the main process notes its Ctrl-C at once or when it unblocks it (running()). It
+    was ignored here before, and a Ctrl-C in that window was lost: snake-tune ran on (the
+    clean-clone suite's Ctrl-C tests, twice).
     """
 
     NUMS = (signal.SIGINT, signal.SIGTERM)
@@ -526,33 +534,50 @@ class _Signals:
         self.main = threading.current_thread() is threading.main_thread()
         self.caught = []
         self.previous = {}
+        self.blocked = False      # SIGINT blocked by starting(), until running()
 
     def _note(self, signum, frame):
         self.caught.append(signum)
 
     def starting(self):
-        """Ignore SIGINT, note SIGTERM: the pool is about to spawn its workers."""
+        """Note both, SIGINT blocked in this thread: the pool is about to spawn its workers."""
         if self.main:
             # getsignal is None for a handler not set from Python: left alone then.
             self.previous = {n: h for n in self.NUMS
                              if (h := signal.getsignal(n)) is not None}
-            if signal.SIGINT in self.previous:
-                signal.signal(signal.SIGINT, signal.SIG_IGN)
-            if self.previous.get(signal.SIGTERM, signal.SIG_IGN) is not signal.SIG_IGN:
-                signal.signal(signal.SIGTERM, self._note)
-
-    def running(self):
-        """Note both: the workers run (and ignore SIGINT themselves)."""
-        if self.main:
             for n in self.previous:
                 if self.previous[n] is not signal.SIG_IGN:   # ignored stays ignored
                     signal.signal(n, self._note)
+            # The workers are spawned from this thread and inherit its mask (a handler they
+            # do not: exec resets it); one delivered to another thread is noted meanwhile.
+            if hasattr(signal, 'pthread_sigmask'):
+                self.blocked = signal.SIGINT not in signal.pthread_sigmask(
+                    signal.SIG_BLOCK, {signal.SIGINT})
+            elif signal.SIGINT in self.previous:   # no signal masks (Windows): as before
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def running(self):
+        """Unblock SIGINT (a pending one is noted now): the workers ignore it themselves."""
+        if self.main:
+            if signal.getsignal(signal.SIGINT) is signal.SIG_IGN and \
+                    self.previous.get(signal.SIGINT) not in (None, signal.SIG_IGN):
+                signal.signal(signal.SIGINT, self._note)    # the fallback without masks
+            self._unblock()
+
+    def _unblock(self):
+        if self.blocked:
+            self.blocked = False
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})   # a pending one: now
 
     def restore(self):
-        """Put the previous handlers back."""
-        if self.main and self.previous:
-            for n, h in self.previous.items():
-                signal.signal(n, h)
+        """Put the previous handlers back (and SIGINT unblocked, if this blocked it)."""
+        if not self.main:
+            return
+        if self.blocked and self.previous.get(signal.SIGINT) not in (None, signal.SIG_IGN):
+            signal.signal(signal.SIGINT, self._note)   # a pending Ctrl-C: noted, not raised
+        self._unblock()                                # inside the pool's clean-up
+        for n, h in self.previous.items():
+            signal.signal(n, h)
 
     def check(self):
         """Act on a noted signal now, as the previous handler would (it raises)."""

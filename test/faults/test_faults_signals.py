@@ -65,10 +65,15 @@ def _cmdline(pid):
         return ''
 
 
-def _workers(pid):
-    """Return the pids of pid's pool workers past their initializer (they ignore SIGINT)."""
+def _workers(pid, set_up=True):
+    """
+    Return the pids of pid's pool workers past their initializer (they ignore SIGINT).
+
+    set_up=False: every worker that exists, set up or not (spawned with SIGINT blocked).
+    """
     return sorted(p for p, (ppid, _, ignored) in _procs().items()
-                  if ppid == pid and ignored & SIGINT_BIT and 'spawn_main' in _cmdline(p))
+                  if ppid == pid and (ignored & SIGINT_BIT or not set_up) and
+                  'spawn_main' in _cmdline(p))
 
 
 def _group(pgrp):
@@ -129,7 +134,7 @@ def test_snake_tune_ctrl_c_while_its_workers_start_ends_it(tmp_path):
     proc = _start_tune(out)
     try:
         deadline = time.monotonic() + 120.0
-        while len(_workers(proc.pid)) < 2 and proc.poll() is None and \
+        while len(_workers(proc.pid, set_up=False)) < 2 and proc.poll() is None and \
                 time.monotonic() < deadline:
             time.sleep(0.005)
         assert proc.poll() is None
@@ -143,3 +148,22 @@ def test_snake_tune_ctrl_c_while_its_workers_start_ends_it(tmp_path):
             proc.wait()
     assert proc.returncode == 130 and group == [], stderr
     assert 'Traceback' not in stderr and not out.exists(), stderr
+
+
+def test_a_ctrl_c_while_the_pool_spawns_its_workers_is_acted_on_not_lost():
+    # Between starting() and running() the main process spawns the workers; a Ctrl-C then
+    # (the terminal's, to the whole group) used to be ignored, and snake-tune ran on. It is
+    # blocked there, so it arrives once the workers are spawned and ends the run.
+    from snake_sim.tuning.tune import _Signals
+    signals = _Signals()
+    try:
+        signals.starting()
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)      # noted (another thread took it) or pending (this one blocks it)
+        signals.running()
+        with pytest.raises(KeyboardInterrupt):
+            signals.check()
+    finally:
+        signals.restore()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, set())
