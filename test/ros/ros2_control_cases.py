@@ -203,8 +203,12 @@ class Ros2ControlCases:
         # switches' times) and the joint.
         a, b = hw[at], hw[at + 1]
         joint = max(range(len(a.position)), key=lambda j: abs(b.position[j] - a.position[j]))
+        with self.ros.lock:
+            near = [(round(stamp_s(m), 3), round(m.position[m.name.index(a.name[joint])], 3))
+                    for _t, m in self.gait if abs(stamp_s(m) - stamp_s(b)) < 0.15]
         where = (f'{worst:.2f} rad/s: {a.name[joint]} {a.position[joint]:.3f} at '
                  f'{stamp_s(a):.3f} -> {b.position[joint]:.3f} at {stamp_s(b):.3f}; '
-                 f'switches (time.time()): {events}')
+                 f"switches (time.time()): {events}; the gait's commands of that joint "
+                 f'then (stamp, rad): {near}')
         self.assertLessEqual(worst, SERVO_MAX_SPEED_RAD_S + 1e-6, where)
         self.deadman.clear()
