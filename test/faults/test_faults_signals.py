@@ -80,6 +80,27 @@ def _group(pgrp):
     return sorted(p for p, (_, group, _) in _procs().items() if group == pgrp)
 
 
+def _left(pgrp, grace_s=5.0):
+    """
+    Return the processes of group pgrp left once its leader (snake-tune) has exited.
+
+    A pool worker left is a defect at once (snake-tune joins its workers before it exits).
+    multiprocessing's resource tracker (started with the pool's locks, a process of the
+    group) exits by itself when the leader's end closes its pipe, a moment later: a
+    clean-clone run found one process of the group still there as communicate() returned.
+    Anything but a worker gets grace_s to go; the rest is returned as (pid, command line).
+    """
+    group = _group(pgrp)
+    workers = [p for p in group if 'spawn_main' in _cmdline(p)]
+    if workers:
+        return [(p, _cmdline(p)) for p in workers]
+    deadline = time.monotonic() + grace_s
+    while group and time.monotonic() < deadline:
+        time.sleep(0.02)
+        group = _group(pgrp)
+    return [(p, _cmdline(p)) for p in group]
+
+
 def _start_tune(out):
     """Start a 4-cell, 2-worker snake-tune writing out, in a session (group) of its own."""
     return subprocess.Popen(
@@ -111,7 +132,7 @@ def test_snake_tune_stops_within_2_s_with_no_worker_left_and_says_what_was_saved
         stdout, stderr = proc.communicate(timeout=30)
         took = time.monotonic() - sent
         left = [p for p in workers if p in _procs()]
-        group = _group(proc.pid)
+        group = _left(proc.pid)
     finally:
         for pid in _group(proc.pid):
             os.kill(pid, signal.SIGKILL)
@@ -140,7 +161,7 @@ def test_snake_tune_ctrl_c_while_its_workers_start_ends_it(tmp_path):
         assert proc.poll() is None
         os.killpg(proc.pid, signal.SIGINT)
         _stdout, stderr = proc.communicate(timeout=30)
-        group = _group(proc.pid)
+        group = _left(proc.pid)
     finally:
         for pid in _group(proc.pid):
             os.kill(pid, signal.SIGKILL)
