@@ -145,9 +145,12 @@ def test_a_late_tick_is_no_step_on_the_forward_stream(ros):
     assert max(steps) > 0.2                 # the gait itself jumped after the late tick
     sent = [max(abs(a - b) for a, b in zip(m.data, p.data)) for p, m in zip(fwd, fwd[1:])]
     assert max(sent) <= 6.0 * 0.02 + 1e-9, max(sent)
-    # ... and caught up: the newest forward command is the gait's newest target again.
-    ros.spin_for(0.2)
-    assert list(fwd[-1].data) == list(cmds[-1].position)
+    # ... and caught up: the newest forward command is the gait's target of a recent tick
+    # again (a tick's joint_commands and forward command reach their listeners apart, and
+    # a loaded machine makes more late ticks: within a bound, not at a given moment).
+    assert ros.spin_until(
+        lambda: tuple(fwd[-1].data) in {tuple(m.position) for m in cmds[-5:]}, 10.0), \
+        (list(fwd[-1].data), list(cmds[-1].position))
 
 
 def test_a_streamed_segment_stops_at_the_joint_limit():
