@@ -202,6 +202,48 @@ def test_lockstep_waits_for_the_gait_then_advances_one_period_per_command(make):
     assert loop.tick().log == []
 
 
+class Follower:
+    """A command path that remembers what it was given: (t_s, positions, now_s)."""
+
+    active = False
+
+    def __init__(self, real):
+        self.real = real
+        self.calls = []
+
+    def command(self, t_s, positions, velocities=None, index=None, now_s=None):
+        self.calls.append((t_s, list(positions), now_s))
+        self.real.command(t_s, positions, velocities, index, now_s)
+        self.active = True
+
+    def targets(self, t_s):
+        return self.real.targets(t_s)
+
+
+def test_a_lockstep_command_arrives_at_its_clock_and_a_held_one_keeps_its_own_time(make):
+    loop = make(lockstep=True, publish_clock=True, lockstep_period_s=0.02,
+                command_timeout_s=0.0)
+    loop.follower = Follower(loop.follower)
+    loop.tick()                                # the first period (no graph: the gait is there)
+    loop.clock_timer()
+    # 4 physics steps (0.0167 s) made, the clock at 0.02 s: the command arrives then, and
+    # is for its stamp's integer nanoseconds.
+    stamp = 20_000_000
+    assert loop.sim.time_s < 0.02
+    loop.command(['joint_1_yaw'], [0.0], [0.0], 0, stamp)
+    assert loop.follower.calls[-1] == (stamp * 1e-9, [0.0], 0.02)
+    # The same held position every tick (the gait at rest): each at its own time.
+    for k in (2, 3):
+        loop.clock_timer()
+        loop.command(['joint_1_yaw'], [0.0], [0.0], 0, k * stamp)
+        assert loop.follower.calls[-1][0] == k * stamp * 1e-9
+    # The same positions with a velocity again: re-sent, followed from its first copy.
+    for k in (4, 5):
+        loop.clock_timer()
+        loop.command(['joint_1_yaw'], [0.1], [1.0], 0, k * stamp)
+    assert [c[0] for c in loop.follower.calls[-2:]] == [4 * stamp * 1e-9] * 2
+
+
 def test_the_loop_imports_no_rclpy():
     code = ('import sys; import snake_sim.physics.loop; '
             "sys.exit('rclpy' in sys.modules)")

@@ -190,8 +190,8 @@ class _SeekRun:
             self.seek.target(x, y, z, stamp_ns // 10**9, stamp_ns % 10**9, t)
         if self.gait_start_s is None and out.omega > 0.05:
             self.gait_start_s = t    # the gait's own start-up (e.g. the gyro bias wait) done
-        # This gait tick's time: on_step comes in the physics step before the one that
-        # passes it (snake_sim.evaluation.episode._PipelineTick.before_step).
+        # This gait tick's time: on_step comes at the /clock of the tick, the simulation at
+        # its last physics step before it (sim_node's lockstep, snake_sim.physics.loop).
         g = self.gait_period_ns
         tick_ns = -(-(int(round(t * 1e9)) - 1) // g) * g
         while self.next_tick_ns < tick_ns + g:

@@ -43,11 +43,11 @@ from snake_gait.loop import LogLine
 from snake_sim.messages import StateSample
 from snake_sim.physics.actuation import make_actuation
 from snake_sim.physics.params import SimNodeSettings, SimParams
+from snake_sim.physics.recorder import SeriesRecorder
 from snake_sim.physics.sensors import advance, ImuModel, ImuSample
 from snake_sim.physics.sim import SnakeSim
 
-if typing.TYPE_CHECKING:   # imported where they are used: only with a report, a serial line
-    from snake_sim.evaluation.episode import SeriesRecorder
+if typing.TYPE_CHECKING:   # imported where it is used: only with a serial line
     from snake_sim.hil.serial_bridge import SerialBridge
 
 TICK_S = 0.005             # wall period of the stepping timer, s
@@ -159,8 +159,15 @@ class SimLoop:
     # Set by open_serial_line (serial_port): the board's joints in the simulation's order.
     _serial_index: list[int]
 
-    def __init__(self, params: SimParams, settings: SimNodeSettings, clocks: Clocks) -> None:
-        """Check the settings, build the simulation, anchor the clocks."""
+    def __init__(self, params: SimParams, settings: SimNodeSettings, clocks: Clocks, *,
+                 client: typing.Any = None, actuation_pulse_phase_s: float = 0.0) -> None:
+        """
+        Check the settings, build the simulation, anchor the clocks.
+
+        What only the in-process pipeline sets (snake_sim.evaluation.episode): client, the
+        BulletClient to build the world in (None: SnakeSim's own); actuation_pulse_phase_s,
+        when a PWM board's output pulses start (s, sim time; the node's board starts them at 0).
+        """
         if settings.lockstep and not settings.publish_clock:
             raise ValueError('lockstep = true needs publish_clock = true (the simulation '
                              'owns time)')
@@ -168,13 +175,14 @@ class SimLoop:
         self.settings = settings
         self.clocks = clocks
         self.serial: SerialBridge | None = None   # the serial line behind which it stands
-        self.sim = SnakeSim(params, gui=settings.gui)
+        self.sim = SnakeSim(params, client=client, gui=settings.gui)
         self.names = list(self.sim.joint_names)
         self.follower = make_actuation(settings.actuation, self.names,
                                        settings.command_extrapolation_s,
                                        phase_s=settings.actuation_phase_s,
                                        baud=settings.actuation_baud, step_s=params.dt_s,
-                                       servo_class=settings.actuation_servo_class)
+                                       servo_class=settings.actuation_servo_class,
+                                       pulse_phase_s=actuation_pulse_phase_s)
         self.imu = ImuModel(params)
         self.index = {n: i for i, n in enumerate(self.names)}
         self.cmd_arrival_s: float | None = None   # node-clock seconds of the last good one
@@ -201,7 +209,6 @@ class SimLoop:
         # tick); None: all of it comes back from the call.
         self.on_step: typing.Callable[[Outputs], None] | None = None
         if settings.report_path:
-            from snake_sim.evaluation.episode import SeriesRecorder
             self.recorder = SeriesRecorder(len(self.names), params.n_segments)
 
     # Configuration ------------------------------------------------------------------------
@@ -298,8 +305,9 @@ class SimLoop:
         joint_commands arrived (its name, position and velocity arrays, its header stamp).
 
         A rejected command is counted and said (throttled); a good one goes to the command
-        path for the sim time its stamp maps to (command_age), and in lockstep one stamped
-        in the current period advances the next (its physics steps are in the Outputs).
+        path for the sim time its stamp maps to (command_time), arriving at present_s, and
+        in lockstep one stamped in the current period advances the next (its physics steps
+        are in the Outputs).
         """
         out = Outputs()
         try:
@@ -313,16 +321,21 @@ class SimLoop:
             return out
         vel = None if cmd.velocities is None else np.asarray(cmd.velocities, dtype=float)
         pos = np.asarray(cmd.positions, dtype=float)
-        t_cmd = self.sim.time_s - self.command_age(stamp_sec, stamp_nanosec)
+        t_cmd = self.command_time(stamp_sec, stamp_nanosec)
         last = self._last_cmd
-        if last is not None and last[0] == cmd.keys and np.array_equal(last[1], pos):
-            # The same positions again: the same command re-sent (ros2_control's topic-based
-            # hardware sends its last command every controller_manager update, each stamped
-            # anew), followed from its first time, not restarted at every copy.
+        if (last is not None and last[0] == cmd.keys and np.array_equal(last[1], pos)
+                and vel is not None and np.any(vel != 0.0)):
+            # The same positions and a velocity again: the same command re-sent
+            # (ros2_control's topic-based hardware sends its last command every
+            # controller_manager update, each stamped anew), followed from its first time,
+            # not restarted at every copy. A held position (no velocity: the gait at rest
+            # sends one every tick) is the same target at any time, so each keeps its own
+            # time, as the robot's driver gets it: a board's chain interpolates between its
+            # commands, and from the first copy it would find none before the next move.
             t_cmd = last[2]
         self._last_cmd = (cmd.keys, pos, t_cmd)
         # It arrives now: ahead of its stamp when the gait sends by the board's lead.
-        self.follower.command(t_cmd, pos, vel, cmd.keys, now_s=self.sim.time_s)
+        self.follower.command(t_cmd, pos, vel, cmd.keys, now_s=self.present_s())
         self.cmd_arrival_s = self._node_s()
         self.received += 1
         if self.holding:
@@ -335,27 +348,46 @@ class SimLoop:
                 self._advance_period(out)
         return out
 
-    def command_age(self, stamp_sec: int, stamp_nanosec: int) -> float:
+    def command_time(self, stamp_sec: int, stamp_nanosec: int) -> float:
         """
-        Return how long before the simulation's present a command stamped so was for, s.
+        Return the sim time (s) a command stamped so is for.
 
-        With publish_clock the stamp is sim time. In real time it is node-clock time, mapped
-        onto sim time through the real-time anchor (the simulation follows the steady clock
-        from it): not through "now", which runs ahead of the stepped simulation by up to a
-        timer period and would put a jitter of that size into every command. Run as fast as
-        possible, or with an implausible stamp (none, a bag replayed without --clock, a
-        clock further than MAX_COMMAND_AGE_S off), the command counts as new (0.0).
+        With publish_clock the stamp is sim time (its integer nanoseconds, as stamped). In
+        real time it is node-clock time, mapped onto sim time through the real-time anchor
+        (the simulation follows the steady clock from it): not through "now", which runs
+        ahead of the stepped simulation by up to a timer period and would put a jitter of
+        that size into every command. Run as fast as possible, or with an implausible stamp
+        (none, a bag replayed without --clock, a clock further than MAX_COMMAND_AGE_S off),
+        the command counts as new: the simulation's present (its sim time).
         """
-        stamp_s = stamp_sec + stamp_nanosec * 1e-9
+        now = self.sim.time_s
+        stamp_ns = stamp_sec * 1_000_000_000 + stamp_nanosec
         if self.settings.publish_clock:
-            age = self.sim.time_s - stamp_s
+            t = stamp_ns * 1e-9
         elif self.settings.real_time:
-            age = self.sim.time_s - self.sim_time_of(stamp_s)
+            t = self.sim_time_of(stamp_sec + stamp_nanosec * 1e-9)
         else:
-            return 0.0
-        if stamp_s <= 0.0 or not abs(age) <= MAX_COMMAND_AGE_S:
-            return 0.0
-        return age
+            return now
+        if stamp_ns <= 0 or not abs(now - t) <= MAX_COMMAND_AGE_S:
+            return now
+        return t
+
+    def command_age(self, stamp_sec: int, stamp_nanosec: int) -> float:
+        """Return how long before the simulation's present a command stamped so was for, s."""
+        return self.sim.time_s - self.command_time(stamp_sec, stamp_nanosec)
+
+    def present_s(self) -> float:
+        """
+        Return when a message arriving now arrives, sim time (s).
+
+        In lockstep the end of the period stepped last (its /clock, which the gait's tick
+        and so its command answer), up to a physics step after the last step made: a
+        command path with frames of its own (a board's link) runs up to it before it knows
+        the command. Otherwise the last physics step's time.
+        """
+        if self.settings.lockstep:
+            return self.lock.clock_ns * 1e-9
+        return self.sim.time_s
 
     def sim_time_of(self, node_s: float) -> float:
         """Real time: return the sim time (s) of node-clock time node_s (s)."""
@@ -466,6 +498,15 @@ class SimLoop:
             self.on_step(Outputs(list(out.publications), list(out.log)))
             out.publications.clear()
             out.log.clear()
+
+    def stop(self) -> None:
+        """
+        End the run after the physics step being made (in process: a task that is done).
+
+        From an on_step callback the period being stepped ends there; no report is written
+        (close writes it, if asked for).
+        """
+        self.finished = True
 
     def _finish(self, log: list[LogLine]) -> None:
         # The run is over: stop stepping (the servos hold), write the report once.
