@@ -224,12 +224,29 @@ def _recording(kind, times, messages, topic='/snake/x'):
 
 
 def _run(driver, seconds, dt=0.02):
-    """Step driver for seconds; return [(t, omega target, live omega)] per step."""
+    """Tick driver (gait_node's loop) for seconds; return [(t, omega target, live omega)]."""
     out = []
     for k in range(int(round(seconds / dt))):
-        o = driver.step(dt)
+        o = driver.tick(int(round(k * dt * 1e9))).output
         out.append((k * dt, driver.targets['omega'], o.omega))
     return out
+
+
+def _sim_loop(n_segments=3, extrapolation_s=0.05, box=None):
+    """Return sim_node's loop as the joint_commands replay runs it (sim-owned time)."""
+    import time
+    from snake_sim.physics.loop import Clocks, SimLoop
+    from snake_sim.physics.params import SimNodeSettings
+    box = {'clock_ns': 0} if box is None else box
+    settings = SimNodeSettings(real_time=False, publish_clock=True, camera_enabled=False,
+                               command_extrapolation_s=extrapolation_s)
+    return SimLoop(SimParams(n_segments=n_segments, objects=()), settings,
+                   Clocks(time.monotonic_ns, lambda: box['clock_ns']))
+
+
+def _targets(sim_loop, names, t_s):
+    pos, _vel = sim_loop.follower.targets(t_s)
+    return [float(pos[sim_loop.index[n]]) for n in names]
 
 
 def _omega_target_at(trace, t_s):
@@ -309,22 +326,29 @@ def test_drivers_skip_and_count_bad_messages():
         replay.JointMessage(names, (0.1, 0.2), (1.0,)),
         replay.JointMessage(names, (0.3, -0.2), ())])
     stats = replay.ReplayStats(5)
-    jd = replay.JointCommandDriver(rec, ('joint_1_yaw', 'joint_2_yaw', 'joint_1_pitch'), stats)
-    out = None
-    for _ in range(30):
-        out = jd.step(0.02)
-    assert stats.skipped == {'non_finite': 1, 'wrong_lengths': 2, 'unknown_names': 1}
-    assert stats.used == 1
-    assert out.positions == pytest.approx([0.3, -0.2, 0.0])   # held; unnamed joint straight
-    assert math.isnan(out.omega) and math.isnan(out.phase)
+    jd = replay.JointCommandDriver(rec, stats)
+    sim_loop = _sim_loop(n_segments=3)
+    try:
+        for k in range(30):
+            jd.deliver(sim_loop, k * 0.02)
+        assert stats.skipped == {'non_finite': 1, 'wrong_lengths': 2, 'unknown_names': 1}
+        assert stats.used == 1 and sim_loop.rejected == 4 and sim_loop.received == 1
+        # held (extrapolation over); unnamed joint straight
+        assert _targets(sim_loop, ('joint_1_yaw', 'joint_2_yaw', 'joint_1_pitch'), 0.6) == \
+            pytest.approx([0.3, -0.2, 0.0])
+    finally:
+        sim_loop.close()
 
 
 def test_joint_command_driver_follows_the_velocity_briefly_then_holds():
     rec = _recording('joint_commands', [0.0], [
         replay.JointMessage(('joint_1_yaw',), (0.2,), (1.0,))])
-    jd = replay.JointCommandDriver(rec, ('joint_1_yaw',), replay.ReplayStats(1),
-                                   extrapolation_s=0.05)
-    pos = [float(jd.step(0.01).positions[0]) for _ in range(10)]
+    sim_loop = _sim_loop(n_segments=2, extrapolation_s=0.05)
+    try:
+        replay.JointCommandDriver(rec, replay.ReplayStats(1)).deliver(sim_loop, 0.0)
+        pos = [_targets(sim_loop, ('joint_1_yaw',), k * 0.01)[0] for k in range(10)]
+    finally:
+        sim_loop.close()
     assert pos[0] == pytest.approx(0.2)
     assert pos[3] == pytest.approx(0.23)
     assert pos[5:] == pytest.approx([0.25] * 5)
@@ -359,7 +383,8 @@ def test_gait_command_bag_moves_the_snake_then_the_watchdog_stops_it(tmp_path, s
     assert res.episode.duration_s == pytest.approx(7.95)
     assert travel(res, 0.0, 5.0) > 0.8                        # about 0.4 m/s once up to speed
     assert com_x_at(res, 5.0) - com_x_at(res, 1.0) > 0.8      # forward (+x)
-    assert res.stats.watchdog_stops_s == [pytest.approx(5.45, abs=0.01)]
+    # at the first of gait_node's 50 Hz ticks after the last command (4.95 s) + 0.5 s
+    assert res.stats.watchdog_stops_s == [pytest.approx(5.46, abs=1e-6)]
     assert travel(res, 6.5, 7.9) < 0.005                      # stopped
     assert res.episode.series['omega'][-1] == 0.0
     assert res.metrics_over['omega_rad_s'] == pytest.approx(3.9)

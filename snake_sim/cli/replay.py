@@ -34,9 +34,11 @@ from snake_sim.cli import sim as cli
 
 EPILOG = """\
 what is replayed (detected from the bag, or --topic / --kind):
-  joint_commands  sensor_msgs/JointState on .../joint_commands: straight to the servos
-  gait_command    sensor_msgs/JointState on .../gait/command: into the gait (watchdog)
-  joy             sensor_msgs/Joy: through the teleop core into the gait (deadman, watchdog)
+  joint_commands  sensor_msgs/JointState on .../joint_commands: into sim_node's loop
+  gait_command    sensor_msgs/JointState on .../gait/command: into gait_node's loop
+                  (watchdog), its joint_commands into sim_node's loop
+  joy             sensor_msgs/Joy: through the teleop core into gait_node's loop (deadman,
+                  watchdog), its joint_commands into sim_node's loop
   With several, joint_commands wins over gait/command over joy. Messages are replayed by
   their receive time, from --start-offset-s of sim time; header stamps are not used.
 
@@ -69,8 +71,9 @@ def build_parser():
                    f'(default {DEFAULT_COMMAND_TIMEOUT_S:g})')
     r.add_argument('--extrapolation-s', dest='extrapolation', type=cli._finite,
                    default=DEFAULT_EXTRAPOLATION_S,
-                   help='joint_commands: targets follow the message velocity for this long, '
-                   f's; 0 holds them (default {DEFAULT_EXTRAPOLATION_S:g}, as sim_node)')
+                   help="sim_node's command_extrapolation_s: the servo targets follow each "
+                   'joint_commands velocity for this long, s; 0 holds them (default '
+                   f'{DEFAULT_EXTRAPOLATION_S:g}, as sim_node)')
     r.add_argument('--start-offset-s', dest='start_offset', type=cli._finite, default=0.0,
                    help='sim time of the first message, s (default 0)')
     r.add_argument('--tail-s', dest='tail', type=cli._finite, default=DEFAULT_TAIL_S,
@@ -121,7 +124,7 @@ def main(argv=None):
 def _main(argv):
     from snake_sim.replay.runner import BagError, infer_n_segments, load_teleop_params
     from snake_sim.replay.runner import UnreadableBag
-    from snake_sim.replay.runner import read_bag, run_replay
+    from snake_sim.replay.runner import PIPELINE_RATE_HZ, read_bag, run_replay
     parser = build_parser()
     args = parse_args(parser, argv)
     try:
@@ -178,7 +181,11 @@ def _main(argv):
                          f'constant, after {args.settle_cycles:g} settling cycles) in the '
                          'replay: the per-cycle metrics are null\n')
     section = result.section()
-    run_info = {'command_rate_hz': args.command_rate or sim_params.physics_rate_hz,
+    # joy, gait/command: gait_node's rate (50 Hz unless --command-rate-hz); joint_commands:
+    # the servos take the targets in force at every physics step.
+    default_rate = (sim_params.physics_rate_hz if recording.kind == 'joint_commands'
+                    else PIPELINE_RATE_HZ)
+    run_info = {'command_rate_hz': args.command_rate or default_rate,
                 'camera': not args.no_camera, 'label': 'replay'}
     try:
         report = write_run(result.episode, args.out, run_info, label='replay',

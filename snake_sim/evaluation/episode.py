@@ -103,7 +103,7 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
                 command_extrapolation_s=PIPELINE_EXTRAPOLATION_S, on_start=None,
                 actuation='ideal', actuation_phase_s=0.0, actuation_baud=0,
                 actuation_servo_class='none', record_topics=False,
-                actuation_pulse_phase_s=0.0):
+                actuation_pulse_phase_s=0.0, gait_loop=None, command_feed=None):
     """
     Run the gait on the simulated snake for duration_s seconds of sim time.
 
@@ -131,7 +131,14 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     servo class its chain compensates); actuation_pulse_phase_s: when a PWM board's output
     pulses start (s; the gait ticks at multiples of its period). record_topics: keep what
     gait_node and sim_node would publish, at their rates (result.topics, for a rosbag2).
-    Raises ValueError for bad arguments.
+    gait_loop (pipeline only): the gait side to tick instead of a GaitLoop built here, with
+    GaitLoop's interface (a GaitLoop whose GaitNodeSettings.rate_hz is the command rate):
+    snake-replay's joy and gait/command drivers, which hand it the bag's messages due
+    before each tick. command_feed: no gait; sim_node's loop alone (SimLoop in sim-owned
+    time, as fast as possible, no lockstep), with command_feed.deliver(sim_loop, t_s)
+    called before the first physics step and after each one (t_s: the sim time reached) to
+    hand it the joint_commands due (snake-replay's joint_commands replay); the series'
+    gait values are then NaN. Raises ValueError for bad arguments.
     """
     sp = sim_params if sim_params is not None else SimParams(n_segments=gait_params.n_segments)
     if sp.n_segments != gait_params.n_segments:
@@ -149,7 +156,15 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     n_steps = int(round(duration_s * rate))
 
     run = _Run(sp, n_steps, camera, real_time, progress, on_step)
-    if pipeline:
+    if command_feed is not None:
+        settings = SimNodeSettings(
+            gui=gui, real_time=False, publish_clock=True, lockstep=False,
+            camera_enabled=camera, command_extrapolation_s=command_extrapolation_s,
+            actuation=actuation, actuation_phase_s=actuation_phase_s,
+            actuation_baud=actuation_baud, actuation_servo_class=actuation_servo_class)
+        _run_sim_loop(run, command_feed, settings, client, on_start, actuation_pulse_phase_s,
+                      record_topics)
+    elif pipeline:
         settings = SimNodeSettings(
             gui=gui, real_time=False, publish_clock=True, lockstep=True,
             lockstep_period_s=1.0 / cmd_rate, camera_enabled=camera, command_timeout_s=0.0,
@@ -157,7 +172,7 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
             actuation_phase_s=actuation_phase_s, actuation_baud=actuation_baud,
             actuation_servo_class=actuation_servo_class)
         _run_pipeline(run, gait_params, generator, cmd_rate, settings, client, on_start,
-                      actuation_pulse_phase_s, record_topics)
+                      actuation_pulse_phase_s, record_topics, gait_loop)
     else:
         _run_direct(run, gait_params, generator, every, client, gui, on_start, record_topics)
     if run.done:
@@ -282,7 +297,7 @@ def _run_direct(run, gait_params, generator, every, client, gui, on_start, recor
 
 
 def _run_pipeline(run, gait_params, generator, rate_hz, settings, client, on_start,
-                  pulse_phase_s, record_topics):
+                  pulse_phase_s, record_topics, gait_loop=None):
     """
     Run gait_node's loop and sim_node's loop in sim-owned time, as the lockstep pipeline.
 
@@ -295,8 +310,11 @@ def _run_pipeline(run, gait_params, generator, rate_hz, settings, client, on_sta
     the gait at its delivery time.
     """
     sp = run.sp
-    gen = GaitGenerator(gait_params) if generator is None else generator
-    loop = GaitLoop(gait_params, GaitNodeSettings(rate_hz=rate_hz), generator=gen)
+    if gait_loop is not None:
+        loop, gen = gait_loop, gait_loop.gen
+    else:
+        gen = GaitGenerator(gait_params) if generator is None else generator
+        loop = GaitLoop(gait_params, GaitNodeSettings(rate_hz=rate_hz), generator=gen)
     box = {'clock_ns': 0}
     # The node clock: the /clock published last (the command timeout is off).
     sim_loop = SimLoop(sp, settings, Clocks(time.monotonic_ns, lambda: box['clock_ns']),
@@ -357,6 +375,77 @@ def _run_pipeline(run, gait_params, generator, rate_hz, settings, client, on_sta
         run.finish()
     finally:
         sim_loop.close()
+
+
+def _run_sim_loop(run, feed, settings, client, on_start, pulse_phase_s, record_topics):
+    """
+    Run sim_node's loop alone in sim-owned time, fed joint_commands by feed (no gait).
+
+    SimLoop as sim_node runs with publish_clock and without lockstep, as fast as possible:
+    its node clock is the /clock it publishes (sim time), so its command timeout and its
+    command times are in sim time. After every physics step (and before the first) feed
+    hands it what arrives by then (feed.deliver(sim_loop, t_s)), through SimLoop.command:
+    sim_node's command rules (rejection, the command time from the stamp, the command
+    path, the timeout).
+    """
+    sp = run.sp
+    box = {'clock_ns': 0}
+    sim_loop = SimLoop(sp, settings, Clocks(time.monotonic_ns, lambda: box['clock_ns']),
+                       client=client, actuation_pulse_phase_s=pulse_phase_s)
+    sim = sim_loop.sim
+    try:
+        if on_start is not None:
+            on_start(sim)
+        run.start(sim)
+        run.out = None        # no gait: the recorder takes the targets from the simulation
+        if record_topics:
+            from snake_sim.evaluation.topics import TopicLog
+            run.topics = TopicLog(sp, gait_rate_hz=PIPELINE_COMMAND_RATE_HZ,
+                                  imu_model=sim_loop.imu)
+
+        def arrive():
+            # What reaches sim_node by the sim time reached, then the targets in force.
+            box['clock_ns'] = int(round(sim.time_s * 1e9))
+            feed.deliver(sim_loop, sim.time_s)
+            if run.topics is not None:
+                run.topics.gait_sample(sim.time_s, _targets_output(sim_loop))
+
+        def on_physics_step(outputs):
+            delivered = []
+            frame = None
+            for pub in outputs.publications:
+                if pub.kind == IMU:
+                    delivered.append(pub.data)
+                elif pub.kind == CAMERA:
+                    frame = pub.data
+            if run.topics is not None:
+                run.topics.after_step(sim, delivered)
+            if run.stepped(sim, frame):
+                sim_loop.stop()
+                return
+            arrive()
+
+        sim_loop.on_step = on_physics_step
+        arrive()
+        while not sim_loop.finished:
+            sim_loop.tick()
+        run.finish()
+    finally:
+        sim_loop.close()
+
+
+def _targets_output(sim_loop):
+    # The joint targets sim_node applies at its present, as a GaitOutput without a gait.
+    from snake_gait.generator import GaitOutput
+    sim = sim_loop.sim
+    if sim_loop.follower.active:
+        pos, vel = sim_loop.follower.targets(sim.time_s)
+    else:
+        pos, vel = np.array(sim._targets), np.array(sim._target_vel)
+    nan = math.nan
+    return GaitOutput(names=sim.joint_names, positions=pos, velocities=vel, phase=nan,
+                      omega=nan, alpha=nan, gamma=nan, correction=nan, correction_g=nan,
+                      correction_h=nan, caterpillar_weight=nan, flags=frozenset())
 
 
 def _idle_output(sim):

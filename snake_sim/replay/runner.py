@@ -17,23 +17,31 @@ Replay a rosbag2 of joy, gait/command or joint_commands into the gait and the si
 
 No ROS: the bag is read with rosbags (MCAP or sqlite3; a bag folder or a single .mcap /
 .db3 file), the chosen topic's messages become plain tuples with their receive (log) times,
-and a driver object feeds them, at those times mapped onto simulation time, into the same
-pure cores the nodes use:
+and a driver object feeds them, at those times mapped onto simulation time, into the nodes'
+own loops, as the nodes would get them:
 
 - joy -> snake_gait.teleop.Teleop (deadman, turbo, alpha steps, mode buttons, joy watchdog)
-  -> gait_node's loop (snake_gait.loop.GaitLoop: its command watchdog) -> the simulated
-  servos;
-- gait/command -> snake_gait.commands.parse_gait_command -> gait_node's loop -> the
-  simulated servos;
-- joint_commands -> the simulated servos directly (sim_node's rules: a bad message is
-  rejected whole; between messages the targets follow the message's velocity for up to
-  extrapolation_s, then hold).
+  -> gait_node's loop (snake_gait.loop.GaitLoop: its command watchdog) -> sim_node's loop;
+- gait/command -> snake_gait.commands.parse_gait_command -> gait_node's loop -> sim_node's
+  loop;
+- joint_commands -> sim_node's loop (snake_sim.physics.loop.SimLoop) directly.
+
+With a gait, the run is the in-process pipeline (run_episode(pipeline=True)): gait_node's
+loop ticks at command_rate_hz (50 Hz) on sim-owned time, handed before each tick what
+arrived by then, and its joint_commands reach sim_node's loop in lockstep. Without
+(joint_commands), sim_node's loop runs alone in sim-owned time (publish_clock, no
+lockstep) and each message reaches SimLoop.command when the simulation reaches its receive
+time, stamped with that time, as gait_node in sim-owned time stamps what it sends: so
+sim_node's rules apply (a bad message rejected whole; between messages the targets follow
+the message's velocity for up to command_extrapolation_s, then hold; after
+command_timeout_s without a message the pose is held).
 
     rec = read_bag('snake_run')                 # detects the topic, raises BagError
     res = run_replay(rec, GaitParams(), SimParams())
     res.episode.metrics['speed_m_s'], res.stats.as_dict()
 
-Header stamps are never used: like the nodes' watchdogs, the replay goes by arrival time.
+The bag's header stamps are never used: like the nodes' watchdogs, the replay goes by
+arrival time (a joint_commands message reaches sim_node's loop stamped with it).
 """
 
 import collections
@@ -47,12 +55,10 @@ import typing
 import numpy as np
 
 from snake_common.validation import in_range
-from snake_driver.actuation import ActuationChain
 from snake_gait.commands import JointCommandRejected
 from snake_gait.commands import parse_gait_command
 from snake_gait.commands import parse_joint_targets
 from snake_gait.commands import ParsedCommand
-from snake_gait.generator import GaitOutput
 from snake_gait.loop import GaitLoop
 from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.teleop import next_in_cycle
@@ -69,6 +75,7 @@ JOY_CONFIGS = ('game_controller', 'xbox', 'ps4')         # config/teleop/<name>.
 DEFAULT_TAIL_S = 3.0
 DEFAULT_COMMAND_TIMEOUT_S = GaitNodeSettings.command_timeout_s   # gait_node's default
 DEFAULT_EXTRAPOLATION_S = 0.05       # sim_node's command_extrapolation_s
+PIPELINE_RATE_HZ = GaitNodeSettings.rate_hz     # gait_node's default rate_hz
 _EPS_S = 1e-9
 _JOINT_NAME = re.compile(r'^joint_(\d+)_(yaw|pitch)$')
 
@@ -373,54 +380,41 @@ class _Feed:
         return t, msg
 
 
-class _GaitDriver:
+class _GaitDriver(GaitLoop):
     """
     Common part of the joy and gait/command drivers: gait_node's loop fed on time.
 
-    The loop is gait_node's own (snake_gait.loop.GaitLoop): commands set its targets and feed
-    its watchdog, which ramps omega to 0 after a silence.
+    It is gait_node's own loop (snake_gait.loop.GaitLoop), ticking at rate_hz: before each
+    tick it is handed the messages that arrived by then, at their times; commands set its
+    targets and feed its watchdog, which ramps omega to 0 after a silence. run_replay ticks
+    it in the in-process pipeline (run_episode(pipeline=True, gait_loop=...)), so its output
+    reaches sim_node's loop as joint_commands.
     """
 
-    def __init__(self, recording, gait_params, stats, start_offset_s, command_timeout_s):
-        self.loop = GaitLoop(gait_params,
-                             GaitNodeSettings(command_timeout_s=command_timeout_s))
-        self.gen = self.loop.gen
+    def __init__(self, recording, gait_params, stats, start_offset_s, command_timeout_s,
+                 rate_hz=PIPELINE_RATE_HZ):
+        super().__init__(gait_params, GaitNodeSettings(command_timeout_s=command_timeout_s,
+                                                       rate_hz=rate_hz))
         self.stats = stats
         self._feed = _Feed(recording, start_offset_s)
-        self._t = 0.0
-
-    # What an on_step hook may use, as on a GaitGenerator.
-    @property
-    def params(self):
-        """Return the GaitParams in force."""
-        return self.gen.params
 
     @property
     def targets(self):
-        """Return a copy of the omega/alpha/gamma targets."""
+        """Return a copy of the generator's omega/alpha/gamma targets."""
         return self.gen.targets
 
-    def command(self, **values):
-        """Set targets, as GaitGenerator.command."""
-        self.gen.command(**values)
-
-    def set_params(self, params):
-        """Change the parameters, as GaitGenerator.set_params."""
-        self.loop.set_params(params)
-
-    def step(self, dt, sensors=None):
-        """Deliver what is due at the current sim time, then advance the gait by dt."""
-        now = self._t
+    def tick(self, now_ns):
+        """Deliver what arrived by now_ns (node clock, ns), then tick gait_node's loop."""
+        now = now_ns * 1e-9
         self._deliver(now)
-        tick = self.loop.step(dt, now, sensors)
+        tick = super().tick(now_ns)
         if tick.watchdog_stopped:
             self.stats.watchdog_stops_s.append(now)
-        self._t = now + dt
-        return tick.output
+        return tick
 
     def _apply(self, values, t):
         # What the loop would log the stats have already counted.
-        self.loop.apply(ParsedCommand(values), 'gait/command', t)
+        self.apply(ParsedCommand(values), 'gait/command', t)
 
     def _deliver(self, now_s):
         while self._feed.next_time() <= now_s + _EPS_S:
@@ -433,7 +427,7 @@ class _GaitDriver:
         current = getattr(self.gen.params, field)
         target = next_in_cycle(current, cycle)
         try:
-            self.loop.set_params(self.gen.params.replace(**{field: target}))
+            self.set_params(self.gen.params.replace(**{field: target}))
         except ValueError as e:
             self.stats.warning(f'{field}_refused', now_s, f'cannot switch {field} to '
                                f'{target}: {e}')
@@ -446,9 +440,10 @@ class GaitCommandDriver(_GaitDriver):
     """gait/command messages -> gait_node's rules -> GaitGenerator (a run_episode generator)."""
 
     def __init__(self, recording, gait_params, stats, start_offset_s=0.0,
-                 command_timeout_s=DEFAULT_COMMAND_TIMEOUT_S):
+                 command_timeout_s=DEFAULT_COMMAND_TIMEOUT_S, rate_hz=PIPELINE_RATE_HZ):
         """Feed recording (kind gait_command) from start_offset_s of sim time on."""
-        super().__init__(recording, gait_params, stats, start_offset_s, command_timeout_s)
+        super().__init__(recording, gait_params, stats, start_offset_s, command_timeout_s,
+                         rate_hz)
 
     def _on_message(self, t, msg):
         parsed = parse_gait_command(msg.names, msg.positions)
@@ -467,9 +462,10 @@ class JoyDriver(_GaitDriver):
     """Joy messages -> the teleop core -> gait_node's rules -> GaitGenerator."""
 
     def __init__(self, recording, gait_params, teleop_params, stats, start_offset_s=0.0,
-                 command_timeout_s=DEFAULT_COMMAND_TIMEOUT_S):
+                 command_timeout_s=DEFAULT_COMMAND_TIMEOUT_S, rate_hz=PIPELINE_RATE_HZ):
         """Feed recording (kind joy) through Teleop(teleop_params)."""
-        super().__init__(recording, gait_params, stats, start_offset_s, command_timeout_s)
+        super().__init__(recording, gait_params, stats, start_offset_s, command_timeout_s,
+                         rate_hz)
         self.teleop = Teleop(teleop_params)
         self._tick_period = 1.0 / teleop_params.publish_rate_hz
         self._next_tick = 0.0
@@ -523,44 +519,42 @@ def joint_command_problem(names, positions, velocities, known):
 
 class JointCommandDriver:
     """
-    joint_commands messages -> servo targets, no gait (a run_episode generator).
+    joint_commands messages -> sim_node's loop (snake_sim.physics.loop.SimLoop), no gait.
 
-    Each tick returns a GaitOutput whose positions are the held targets (straight until
-    the first message; a message may name any subset of the joints) and whose gait values
-    (phase, omega, alpha, gamma, correction) are NaN: there is no gait to report.
+    deliver(sim_loop, now_s) hands SimLoop.command each message that arrived by sim time
+    now_s, as sim_node gets gait_node's joint_commands in sim-owned time: stamped with the
+    sim time it was sent at (its receive time on the sim timeline, integer ns). SimLoop
+    keeps sim_node's rules: a bad message rejected whole (the targets in force held), a
+    message naming any subset of the joints, the command path following each message's
+    velocity for command_extrapolation_s and then holding, straight until the first
+    message, the pose held after command_timeout_s without messages. The stats count
+    what SimLoop rejected, by the reason of the one rule set (parse_joint_targets).
     """
 
-    def __init__(self, recording, joint_names, stats, start_offset_s=0.0,
-                 extrapolation_s=DEFAULT_EXTRAPOLATION_S):
-        """Feed recording (kind joint_commands) to the joints joint_names (sim order)."""
-        self.names = tuple(joint_names)
+    def __init__(self, recording, stats, start_offset_s=0.0):
+        """Feed recording (kind joint_commands) from start_offset_s of sim time on."""
         self.stats = stats
-        self.extrapolation_s = extrapolation_s
-        self._index = {n: i for i, n in enumerate(self.names)}
-        self._follower = ActuationChain(len(self.names), extrapolation_s)
         self._feed = _Feed(recording, start_offset_s)
-        self._t = 0.0
 
-    def step(self, dt, sensors=None):
-        """Apply the messages due at the current sim time; return the targets in force."""
-        now = self._t
-        while self._feed.next_time() <= now + _EPS_S:
-            self._on_message(*self._feed.pop())
-        pos, vel = self._follower.targets(now)
-        self._t = now + dt
-        nan = math.nan
-        return GaitOutput(names=self.names, positions=pos, velocities=vel, phase=nan,
-                          omega=nan, alpha=nan, gamma=nan, correction=nan, correction_g=nan,
-                          correction_h=nan, caterpillar_weight=nan, flags=frozenset())
-
-    def _on_message(self, t, msg):
-        problem = joint_command_problem(msg.names, msg.positions, msg.velocities, self._index)
-        if problem is not None:
-            self.stats.skip(problem[0], t, problem[1])
-            return
-        idx = [self._index[n] for n in msg.names]
-        self._follower.command(t, msg.positions, msg.velocities, idx)
-        self.stats.used += 1
+    def deliver(self, sim_loop, now_s):
+        """Hand sim_loop the messages due by sim time now_s (s); return its log lines."""
+        log = []
+        while self._feed.next_time() <= now_s + _EPS_S:
+            t, msg = self._feed.pop()
+            rejected = sim_loop.rejected
+            stamp_ns = int(round(t * 1e9))
+            out = sim_loop.command(msg.names, msg.positions, msg.velocities,
+                                   *divmod(stamp_ns, 10**9))
+            log.extend(out.log)
+            if sim_loop.rejected > rejected:
+                problem = joint_command_problem(msg.names, msg.positions, msg.velocities,
+                                                sim_loop.index)
+                reason, text = problem if problem is not None else (
+                    'rejected', 'joint_commands rejected by sim_node')
+                self.stats.skip(reason, t, text)
+            else:
+                self.stats.used += 1
+        return log
 
 
 # -- metrics ----------------------------------------------------------------------------------
@@ -685,12 +679,15 @@ def run_replay(recording, gait_params, sim_params, *, teleop_params=None,
     gait_params: the starting GaitParams (joy, gait/command; for joint_commands only its
     n_segments is used). teleop_params: TeleopParams for joy (default: TeleopParams()).
     command_timeout_s: gait_node's command watchdog (0 disables). extrapolation_s:
-    joint_commands follow their velocity for this long. camera, command_rate_hz,
+    sim_node's command_extrapolation_s (the servo targets follow each joint_commands
+    velocity for this long). command_rate_hz: gait_node's rate (joy, gait/command; default
+    50 Hz; joint_commands: unused, sim_node takes each message as it comes). camera,
     settle_cycles, gui, progress: as for run_episode. warn: callable(text) told about the
     first of each kind of skipped message or warning. record_topics: keep what the nodes
     would publish (for the run's rosbag2). Raises ValueError for bad arguments.
     """
     from snake_sim.evaluation.episode import run_episode
+    from snake_sim.physics.params import SimNodeSettings
     start_offset_s = in_range('start_offset_s', start_offset_s, 0.0, 1e5, unit='s')
     tail_s = in_range('tail_s', tail_s, 0.0, 1e5, unit='s')
     command_timeout_s = in_range('command_timeout_s', command_timeout_s, 0.0, 3600.0,
@@ -703,31 +700,41 @@ def run_replay(recording, gait_params, sim_params, *, teleop_params=None,
     if sim_params.n_segments != gait_params.n_segments:
         raise ValueError(f'n_segments: the gait has {gait_params.n_segments} but the '
                          f'simulation {sim_params.n_segments}')
+    rate_hz = PIPELINE_RATE_HZ if command_rate_hz is None else in_range(
+        'command_rate_hz', command_rate_hz, 1.0, sim_params.physics_rate_hz,
+        unit='Hz (up to physics_rate_hz)')
     stats = ReplayStats(len(recording.messages), warn)
-    settings = {'command_timeout_s': command_timeout_s, 'tail_s': tail_s}
+    settings = {'command_timeout_s': command_timeout_s, 'tail_s': tail_s,
+                'command_rate_hz': rate_hz, 'extrapolation_s': extrapolation_s}
     driver: _GaitDriver | JointCommandDriver
     if recording.kind == 'joy':
         teleop_params = teleop_params if teleop_params is not None else TeleopParams()
         driver = JoyDriver(recording, gait_params, teleop_params, stats, start_offset_s,
-                           command_timeout_s)
+                           command_timeout_s, rate_hz)
         settings['teleop'] = dataclasses.asdict(teleop_params)
     elif recording.kind == 'gait_command':
         driver = GaitCommandDriver(recording, gait_params, stats, start_offset_s,
-                                   command_timeout_s)
+                                   command_timeout_s, rate_hz)
     elif recording.kind == 'joint_commands':
-        from snake_common.joints import joint_names
-        driver = JointCommandDriver(recording, joint_names(sim_params.n_segments), stats,
-                                    start_offset_s, extrapolation_s)
-        settings = {'extrapolation_s': extrapolation_s, 'tail_s': tail_s}
+        driver = JointCommandDriver(recording, stats, start_offset_s)
+        settings = {'extrapolation_s': extrapolation_s, 'tail_s': tail_s,
+                    'sim_command_timeout_s': SimNodeSettings.command_timeout_s}
     else:
         raise ValueError(f'kind = {recording.kind!r} is not allowed: it must be one of '
                          + ', '.join(KINDS))
     end_s = last_s + (extrapolation_s if recording.kind == 'joint_commands' else 0.0)
     metrics = ReplayMetrics(recording.kind, sim_params, settle_cycles,
                             (start_offset_s, min(end_s, duration_s)))
-    episode = run_episode(gait_params, sim_params, duration_s, camera=camera,
-                          command_rate_hz=command_rate_hz, settle_cycles=settle_cycles,
-                          gui=gui, real_time=gui, progress=progress, generator=driver,
-                          metrics_fn=metrics, record_topics=record_topics)
+    common = {'camera': camera, 'settle_cycles': settle_cycles, 'gui': gui,
+              'real_time': gui, 'progress': progress, 'metrics_fn': metrics,
+              'record_topics': record_topics, 'command_extrapolation_s': extrapolation_s}
+    if isinstance(driver, JointCommandDriver):
+        # sim_node's loop alone, fed the bag's joint_commands.
+        episode = run_episode(gait_params, sim_params, duration_s, command_feed=driver,
+                              **common)
+    else:
+        # gait_node's loop (the driver) and sim_node's loop, as the in-process pipeline.
+        episode = run_episode(gait_params, sim_params, duration_s, pipeline=True,
+                              command_rate_hz=rate_hz, gait_loop=driver, **common)
     stats.after_end = len(recording.messages) - driver._feed.i
     return ReplayResult(episode, recording, stats, metrics.over, start_offset_s, settings)
