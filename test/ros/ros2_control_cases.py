@@ -47,10 +47,10 @@ class Ros2ControlCases:
     """
     Test 1 and the switch check, for the stream of STREAM (OTHER: the other stream's).
 
-    The switch check (switch_to_go_home_and_back_with_no_step_above_the_servo_speed) is a
-    test of the default stream's file only: through the forward stream it saw a commanded
-    step of 7.2-7.4 rad/s (6 allowed) in 2 of about 15 runs on 2026-12-25, cause not found
-    (docs/ros2_control.md).
+    The switch check (switch_to_go_home_and_back_with_no_step_above_the_servo_speed) prints
+    the fastest commanded joint, where it was, and the gait's commands then: through the
+    forward stream it once saw 7.2-7.4 rad/s (6 allowed) in 2 of about 15 runs, cause not
+    found, and none in the 29 runs since (docs/ros2_control.md).
     """
 
     STREAM: tuple[str, ...] = ()
@@ -210,5 +210,6 @@ class Ros2ControlCases:
                  f'{stamp_s(a):.3f} -> {b.position[joint]:.3f} at {stamp_s(b):.3f}; '
                  f"switches (time.time()): {events}; the gait's commands of that joint "
                  f'then (stamp, rad): {near}')
+        print(f'switch check, the fastest commanded joint: {where}', flush=True)
         self.assertLessEqual(worst, SERVO_MAX_SPEED_RAD_S + 1e-6, where)
         self.deadman.clear()

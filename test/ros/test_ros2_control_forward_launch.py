@@ -18,12 +18,12 @@ sim.launch.py ros2_control:=true ros2_control_stream:=forward (issue 21).
 The gait's ticks to the forward pair (forward_position_controller,
 forward_velocity_controller).
 
-As test_ros2_control_launch.py's test_1 (ros2_control_cases.Ros2ControlCases: the
-controllers, the pad through controller_manager), with the forward pair active and
-gait_trajectory_controller inactive; not its switch check (the forward stream saw a step
-at a switch now and then: docs/ros2_control.md); its test_2: every gait tick reaches
-sim_node through controller_manager, positions and velocities as the gait computed them
-(or forward_step's servo step toward them after a late tick), stamped at the
+As test_ros2_control_launch.py's test_1 and test_3 (ros2_control_cases.Ros2ControlCases:
+the controllers, the pad through controller_manager; the switch to a go-home trajectory
+and back with no commanded joint faster than the servo), with the forward pair active and
+gait_trajectory_controller inactive; its test_2: every gait tick reaches sim_node through
+controller_manager, positions and velocities as the gait computed them (or
+forward_step's servo step toward them after a late tick), stamped at the
 controller_manager update that took it, no earlier than the tick and within a bound.
 """
 
@@ -108,6 +108,9 @@ class TestRos2ControlForwardLaunch(Ros2ControlCases, unittest.TestCase):
         self.assertGreater(delays[0], -0.05, delays[:5])
         self.assertGreaterEqual(delays[len(delays) // 2], -1e-6, delays[:5])
         self.assertLess(delays[len(delays) // 2], 0.1, delays[-5:])
+
+    def test_3_switch_to_go_home_and_back_with_no_step_above_the_servo_speed(self):
+        self.switch_to_go_home_and_back_with_no_step_above_the_servo_speed()
 
 
 @launch_testing.post_shutdown_test()
