@@ -239,13 +239,13 @@ def test_live_parameters_are_checked(ros, ssc32):
     ro = node.set_parameters([Parameter('protocol', value='maestro')])[0]
     assert not ro.successful                  # read-only: needs a restart
     assert node.set_parameters([Parameter('command_timeout_s', value=2.0)])[0].successful
-    assert node._watchdog.timeout_s == 2.0
+    assert node._core.watchdog.timeout_s == 2.0
     # command_extrapolation_s is live too: the chain follows a command that much past the
     # frames' lead from the next command on (it used to wait for a configure).
     lead = max(node._link.lead_s)
-    assert node._chain.extrapolation_s == pytest.approx(0.05 + lead)
+    assert node._core.chain.extrapolation_s == pytest.approx(0.05 + lead)
     assert node.set_parameters([Parameter('command_extrapolation_s', value=0.2)])[0].successful
-    assert node._chain.extrapolation_s == pytest.approx(0.2 + lead)
+    assert node._core.chain.extrapolation_s == pytest.approx(0.2 + lead)
 
 
 def test_the_driver_reports_its_command_path_for_the_gait(ros, ssc32):

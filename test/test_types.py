@@ -35,7 +35,7 @@ CORES = (
     'snake_sim.physics.sim', 'snake_sim.physics.sensors', 'snake_sim.physics.ground',
     'snake_sim.physics.scene', 'snake_sim.physics.params', 'snake_sim.physics.loop',
     'snake_driver.protocols', 'snake_driver.link', 'snake_driver.calibration',
-    'snake_driver.commands',
+    'snake_driver.commands', 'snake_driver.loop',
 )
 
 needs_mypy = pytest.mark.skipif(importlib.util.find_spec('mypy') is None,

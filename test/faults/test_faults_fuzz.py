@@ -255,8 +255,8 @@ def test_fuzz_driver_node_joint_commands(ros, tmp_path):
         assert ros.spin_until(lambda: out.msgs, 3.0), 'the link never came up'
         feed = Feeder(ros, node, JointState, 'joint_commands', '_on_command')
         msgs = fuzz(ros, node, feed, joint_states(NAMES), out, 'driver_node',
-                    'joint_commands', accepted=lambda: node._rate.count)
-        assert node._rate.count >= EXAMPLES // 4, 'the fuzz must reach the accepted path too'
+                    'joint_commands', accepted=lambda: node._core.rate.count)
+        assert node._core.rate.count >= EXAMPLES // 4, 'the fuzz must reach the accepted path too'
         lo, hi = cal.joints[0].angle_limits_rad()
         for m in msgs:
             assert all_finite(m.position) and all(lo - 1e-3 <= x <= hi + 1e-3
