@@ -208,7 +208,7 @@ def test_driver_node_refuses_an_invalid_lifecycle_transition_and_stays_active(ro
         future = get.call_async(GetState.Request())
         assert ros.spin_until(future.done, 5.0)
         assert future.result().current_state.label == 'active'
-        assert node._active
+        assert node._core.active
     finally:
         port.close()
 
