@@ -367,6 +367,9 @@ class DriverLoop:
         """Leave the commands: ease every servo to neutral at ease_speed_rad_s."""
         self._following = False
         self.link.submit(self.cal.neutral_pulses(), self._ease_speeds())
+        # The chain starts from neutral too: a later command that names some joints moves
+        # those, and the rest stay where the ease takes them, not back to their old targets.
+        self.chain.hold([0.0] * len(self.names))
 
     def _ease_speeds(self) -> list[float]:
         v = self.settings.ease_speed_rad_s

@@ -207,3 +207,30 @@ def test_shutdown_eases_to_neutral_and_says_when_it_did_not_get_there(on_shutdow
     assert texts(w for w in lines if w.level == 'warning') == [
         'shutdown: the servos did not reach neutral in 0 s']
     assert loop.link.targets() == loop.cal.neutral_pulses() and not loop.active
+
+
+@pytest.mark.parametrize('leave', ['timeout', 'deactivate'])
+def test_after_an_ease_to_neutral_a_command_of_some_joints_leaves_the_rest_at_neutral(leave):
+    # The servos went to neutral (a silence with on_timeout neutral, or a deactivate): a
+    # command that names some joints moves those, and the others stay at neutral, not back
+    # to the targets they had before (a jump of the whole body at the servos' speed).
+    rig = Rig(on_timeout='neutral', command_timeout_s=0.2)
+    loop = rig.loop
+    loop.activate()
+    rig.command(['joint_1_yaw', 'joint_2_yaw'], [0.3, -0.3], now_s=1.0)
+    rig.run_to(rig.t + 0.5)
+    if leave == 'timeout':
+        loop.tick(1.5)
+        assert loop.mode == 'timeout_neutral'
+    else:
+        loop.deactivate(1.5)
+        loop.activate()
+    rig.run_to(rig.t + 1.0)
+    rig.command(['joint_3_yaw'], [0.1], now_s=2.5)
+    rig.run_to(rig.t + 0.5)
+    neutral = loop.cal.neutral_pulses()
+    sent = loop.link.targets()
+    j3 = loop.names.index('joint_3_yaw')
+    assert sent[j3] == pytest.approx(loop.cal.joints[j3].pulse_us(0.1), abs=1.0)
+    assert [p for i, p in enumerate(sent) if i != j3] == \
+        pytest.approx([p for i, p in enumerate(neutral) if i != j3], abs=1.0)

@@ -79,7 +79,7 @@ class _Recorder:
         self.shutdowns = []     # (kwargs, link.shutdown() answer)
         self.submits = []       # (pulses, speeds) given to link.submit
         self.pulses = []        # (command count, t, chain.pulses_at(t)) on the link's thread
-        self._gen = 0           # chain.command calls begun + ended: odd while one runs
+        self._gen = 0           # chain.command/hold calls begun + ended: odd in one
         self._lock = threading.Lock()
 
     def record(self, loop):
@@ -102,24 +102,28 @@ class _Recorder:
             return real_submit(pulses, speeds)
 
         link.shutdown, link.submit = shutdown, submit
-        real_command, real_pulses = chain.command, chain.pulses_at
+        real_pulses = chain.pulses_at
 
-        def command(*args, **kwargs):
-            self._gen += 1
-            try:
-                return real_command(*args, **kwargs)
-            finally:
+        def changes(real):
+            # A call that changes the chain (a command, the hold of an ease to neutral).
+            def call(*args, **kwargs):
                 self._gen += 1
+                try:
+                    return real(*args, **kwargs)
+                finally:
+                    self._gen += 1
+            return call
 
         def pulses_at(t):
             before = self._gen
             out = real_pulses(t)
-            if before == self._gen and before % 2 == 0:    # no command ran meanwhile
+            if before == self._gen and before % 2 == 0:    # no change ran meanwhile
                 with self._lock:
                     self.pulses.append((before // 2, np.array(t, dtype=float), _bits(out)))
             return out
 
-        chain.command, chain.pulses_at = command, pulses_at
+        chain.command, chain.hold = changes(chain.command), changes(chain.hold)
+        chain.pulses_at = pulses_at
 
     def _wrap_call(self, loop, name):
         real = getattr(loop, name)
@@ -195,20 +199,21 @@ def _replay(settings, rec, sent, port_path):
     link.shutdown, link.submit = shutdown, submit
     done = [0]
     pending = list(rec.pulses)
-    real_command = chain.command
 
     def evaluate(upto):
-        # The pulses the node's link was given with `upto` commands in the chain.
+        # The pulses the node's link was given with `upto` changes made to the chain.
         while pending and pending[0][0] == upto:
             _k, t, _bits_out = pending.pop(0)
             out['pulses'].append(_bits(chain.pulses_at(t)))
 
-    def command(*args, **kwargs):
-        evaluate(done[0])
-        real_command(*args, **kwargs)
-        done[0] += 1
+    def changes(real):
+        def call(*args, **kwargs):
+            evaluate(done[0])
+            real(*args, **kwargs)
+            done[0] += 1
+        return call
 
-    chain.command = command
+    chain.command, chain.hold = changes(chain.command), changes(chain.hold)
     pending.sort(key=lambda p: p[0])          # stable: each count's calls keep their order
     messages = iter(sent)
     for name, times in rec.calls:
