@@ -84,7 +84,9 @@ tune: venv-run
 	$(VENV)/bin/snake-tune --table --third --turning --n-segments 12 \
 		--out config/head_correction_tables/n12_kn1.yaml
 
-results: venv-run
+# docs/results.md: the runs through the nodes need real rclpy and the messages (the test
+# venv), the in-process runs the rest.
+results: venv-test
 	$(VENV)/bin/snake-results --out docs
 
 clean:

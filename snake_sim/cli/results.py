@@ -260,7 +260,15 @@ def _main(argv):
                   'revision': source_revision()}
     data['table']['git_revision'] = table_revision(table.meta)
 
+    failed = 0                # runs through the nodes that failed
     if not args.no_nodes:
+        missing = _node_modules_missing()
+        if missing:
+            sys.stderr.write(
+                f'snake-results: error: the runs through the nodes need {missing}, which '
+                f'{sys.executable} does not have: run `make results` (it sets up .venv with '
+                'real rclpy and the messages, as make test does), or pass --no-nodes\n')
+            return 1
         cases, real_time = node_cases(args.quick)
         runs_dir = os.path.join(plots, 'nodes')
         _log(f'through the nodes: {len(cases)} runs in sim-owned time, {args.jobs} at once, '
@@ -269,6 +277,7 @@ def _main(argv):
         # Real time is load-sensitive: nothing else runs beside it.
         rows += run_cases(real_time, runs_dir, 1, args.domain_id, _log)
         data['nodes'] = with_ratios(rows)
+        failed = sum(r is None for r in rows)
 
     in_process = in_process_section(args, table, plots, t0)
     data.update(in_process)
@@ -277,7 +286,21 @@ def _main(argv):
         json.dump(data, f, indent=2)
     write_markdown(os.path.join(args.out, 'results.md'), table, data)
     _log(f'wrote {os.path.join(args.out, "results.md")} ({data["wall_time_s"]:.0f} s)')
+    if failed:
+        # The page leaves out what failed: said, and the command fails.
+        sys.stderr.write(f'snake-results: {failed} of {len(rows)} runs through the nodes '
+                         'failed, and results.md leaves them out (the logs of their nodes are '
+                         f'under {runs_dir})\n')
+        return 1
     return 0
+
+
+def _node_modules_missing():
+    """Return the modules the node runs need that cannot be imported here, as text ('': none)."""
+    import importlib.util
+    missing = [m for m in ('rclpy', 'diagnostic_msgs', 'sensor_msgs', 'rosgraph_msgs')
+               if importlib.util.find_spec(m) is None]
+    return ', '.join(missing)
 
 
 def in_process_section(args, table, plots, t0):
