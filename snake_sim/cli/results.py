@@ -417,9 +417,12 @@ def markdown_nodes(data):
              '1.25 pi rad/s), 20 s warm-up then 12 s measured, flat ground; figures from '
              "sim_node's ground truth (report.json), not from the IMU topic. Sim-owned time "
              '(lockstep) unless a section says otherwise. Profiles: ideal = exact IMU at 100 Hz '
-             'with no delay; realistic = IMU at 100 Hz, 30 ms late, gyro noise 0.01 rad/s per '
-             'sample, gyro bias 0.02 rad/s, no orientation, servo 6 rad/s '
-             '(config/profiles/realistic.yaml). x = off / this, in the same path and profile. '
+             'with no delay, ideal servo (a position motor); realistic = IMU at 100 Hz, 30 ms '
+             'late, gyro noise 0.01 rad/s per sample, gyro bias 0.02 rad/s, no orientation, '
+             'and the Hiwonder LX-16A bus servo model (0.24 deg resolution and deadband, 0.5 '
+             'deg backlash, 6.5 rad/s no-load: snake_sim.physics.servo_model, '
+             '[hardware.md](hardware.md)) (config/profiles/realistic.yaml). x = off / this, in '
+             'the same path and profile. '
              "Lockstep is the simulation's ideal command path (each command followed from its "
              "stamp, no servo frames); the robot's path (the driver's chain, a board, hobby "
              'servos) is measured in [robot_path.md](robot_path.md).',
