@@ -296,6 +296,19 @@ def _run_direct(run, gait_params, generator, every, client, gui, on_start, recor
         sim.close()
 
 
+def _sim_loop(sp, settings, client, pulse_phase_s):
+    """
+    Return (sim_node's loop, box) for an in-process run in sim-owned time.
+
+    Its node clock is box['clock_ns'], which the caller sets to the /clock it published
+    last (sim time, integer ns).
+    """
+    box = {'clock_ns': 0}
+    sim_loop = SimLoop(sp, settings, Clocks(time.monotonic_ns, lambda: box['clock_ns']),
+                       client=client, actuation_pulse_phase_s=pulse_phase_s)
+    return sim_loop, box
+
+
 def _run_pipeline(run, gait_params, generator, rate_hz, settings, client, on_start,
                   pulse_phase_s, record_topics, gait_loop=None):
     """
@@ -315,10 +328,7 @@ def _run_pipeline(run, gait_params, generator, rate_hz, settings, client, on_sta
     else:
         gen = GaitGenerator(gait_params) if generator is None else generator
         loop = GaitLoop(gait_params, GaitNodeSettings(rate_hz=rate_hz), generator=gen)
-    box = {'clock_ns': 0}
-    # The node clock: the /clock published last (the command timeout is off).
-    sim_loop = SimLoop(sp, settings, Clocks(time.monotonic_ns, lambda: box['clock_ns']),
-                       client=client, actuation_pulse_phase_s=pulse_phase_s)
+    sim_loop, box = _sim_loop(sp, settings, client, pulse_phase_s)
     sim = sim_loop.sim
     try:
         if on_start is not None:
@@ -389,9 +399,7 @@ def _run_sim_loop(run, feed, settings, client, on_start, pulse_phase_s, record_t
     path, the timeout).
     """
     sp = run.sp
-    box = {'clock_ns': 0}
-    sim_loop = SimLoop(sp, settings, Clocks(time.monotonic_ns, lambda: box['clock_ns']),
-                       client=client, actuation_pulse_phase_s=pulse_phase_s)
+    sim_loop, box = _sim_loop(sp, settings, client, pulse_phase_s)
     sim = sim_loop.sim
     try:
         if on_start is not None:
