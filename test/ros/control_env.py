@@ -46,6 +46,20 @@ def controller_states(controller_manager='/snake/controller_manager'):
     return out
 
 
+def wait_for_controller_states(want, timeout_s=90.0,
+                               controller_manager='/snake/controller_manager'):
+    """Poll `ros2 control list_controllers` until it shows want; return {name: state} of want."""
+    import time
+    deadline = time.monotonic() + timeout_s
+    states = {}
+    while time.monotonic() < deadline:
+        states = controller_states(controller_manager)
+        if all(states.get(k) == v for k, v in want.items()):
+            break
+        time.sleep(1.0)
+    return {k: states.get(k) for k in want}
+
+
 def stream_errors(gait, sent):
     """
     Return [(delay s, RMS error rad)] of each command the hardware sent against the gait's.

@@ -25,7 +25,7 @@ the switch check is test_3 of the default stream's file.
 import threading
 import time
 
-from control_env import controller_states
+from control_env import wait_for_controller_states
 import ros_env
 
 NS = '/snake'
@@ -114,14 +114,7 @@ class Ros2ControlCases:
         want = {'joint_state_broadcaster': 'active', JTC: 'inactive'}
         want.update(dict.fromkeys(self.STREAM, 'active'))
         want.update(dict.fromkeys(self.OTHER, 'inactive'))
-        deadline = time.monotonic() + 90.0
-        states = {}
-        while time.monotonic() < deadline:
-            states = controller_states()
-            if all(states.get(k) == v for k, v in want.items()):
-                break
-            time.sleep(1.0)
-        self.assertEqual({k: states.get(k) for k in want}, want)
+        self.assertEqual(wait_for_controller_states(want), want)
         # joint_commands to sim_node come from the hardware, not from gait_node.
         self.assertTrue(self.ros.wait_for(lambda: self.body and self.states, 30.0))
         pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')

@@ -160,6 +160,21 @@ class Listener:
         with self.lock:
             return bool(predicate())
 
+    def call(self, client, request, what, timeout_s=10.0, attempts=3):
+        """
+        Call a service as `ros2 service call` would; return its response.
+
+        Again if no response comes within timeout_s (Fast DDS can lose one: for idempotent
+        calls only); AssertionError naming what after attempts calls without one.
+        """
+        assert client.wait_for_service(timeout_sec=30.0), f'{what}: no such service'
+        for _attempt in range(attempts):
+            future = client.call_async(request)
+            if self.wait_for(future.done, timeout_s):
+                return future.result()
+            future.cancel()
+        raise AssertionError(f'{what} did not answer')
+
     def close(self):
         import rclpy
         self._stop.set()

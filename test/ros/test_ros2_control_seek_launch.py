@@ -30,7 +30,7 @@ import tempfile
 import time
 import unittest
 
-from control_env import control_missing, controller_states
+from control_env import control_missing, wait_for_controller_states
 import pytest
 import ros_env
 
@@ -81,13 +81,7 @@ class TestRos2ControlSeekLaunch(unittest.TestCase):
     def _enable(self, on):
         """Call seek/enable as `ros2 service call` would; return the response."""
         from std_srvs.srv import SetBool
-        self.assertTrue(self.client.wait_for_service(timeout_sec=30.0))
-        for _attempt in range(3):    # a response Fast DDS lost: the call is idempotent
-            future = self.client.call_async(SetBool.Request(data=on))
-            if self.ros.wait_for(future.done, 10.0):
-                return future.result()
-            future.cancel()
-        self.fail('seek/enable did not answer')
+        return self.ros.call(self.client, SetBool.Request(data=on), 'seek/enable')
 
     def _state(self, key):
         # No lock: wait_for holds it while it calls a predicate (a list read is atomic).
@@ -99,14 +93,7 @@ class TestRos2ControlSeekLaunch(unittest.TestCase):
             NS, {'sim_node', 'gait_node', 'controller_manager', 'target_node', 'seek_node'}),
             True)
         want = {'joint_state_broadcaster': 'active', 'gait_trajectory_controller': 'active'}
-        deadline = time.monotonic() + 90.0
-        states = {}
-        while time.monotonic() < deadline:
-            states = controller_states()
-            if all(states.get(k) == v for k, v in want.items()):
-                break
-            time.sleep(1.0)
-        self.assertEqual({k: states.get(k) for k in want}, want)
+        self.assertEqual(wait_for_controller_states(want), want)
         self.assertTrue(self.ros.wait_for(lambda: self.hw and self.body, 30.0))
         pubs = self.ros.node.get_publishers_info_by_topic(f'{NS}/joint_commands')
         self.assertEqual([p.node_name for p in pubs], ['topic_based_ros2_control_snake'], pubs)

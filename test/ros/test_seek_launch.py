@@ -81,13 +81,7 @@ class TestSeekLaunch(unittest.TestCase):
     def _enable(self, on):
         """Call seek/enable as `ros2 service call` would; return the response."""
         from std_srvs.srv import SetBool
-        self.assertTrue(self.client.wait_for_service(timeout_sec=30.0))
-        for _attempt in range(3):    # a response Fast DDS lost: the call is idempotent
-            future = self.client.call_async(SetBool.Request(data=on))
-            if self.ros.wait_for(future.done, 10.0):
-                return future.result()
-            future.cancel()
-        self.fail('seek/enable did not answer')
+        return self.ros.call(self.client, SetBool.Request(data=on), 'seek/enable')
 
     def _state(self):
         # No lock: wait_for holds it while it calls a predicate (a list read is atomic).
