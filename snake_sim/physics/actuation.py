@@ -41,7 +41,8 @@ from snake_driver.actuation import actuation_timing, ActuationChain, ActuationTi
 from snake_driver.actuation import servo_chain
 from snake_driver.boards import PULSE_PERIOD_S, SimulatedBoard
 from snake_driver.calibration import Calibration
-from snake_driver.link import LinkConfig
+from snake_driver.loop import link_config
+from snake_driver.node_settings import DriverSettings
 from snake_driver.protocols import make_protocol
 from snake_driver.servos import ServoProfile
 from snake_sim.physics.params import ACTUATIONS
@@ -125,22 +126,23 @@ class BoardActuation:
                  readback: bool | None = None, step_s: float = 1.0 / 240.0,
                  servo: ServoProfile | None = None, pulse_phase_s: float = 0.0) -> None:
         """Build the chain, the link and the board; the link connects at phase_s."""
-        from snake_driver.node_settings import DriverSettings
-        drv = DriverSettings()        # None: as driver_node runs by default
-        frame_rate_hz = drv.frame_rate_hz if frame_rate_hz is None else frame_rate_hz
-        extrapolation_s = drv.command_extrapolation_s if extrapolation_s is None \
-            else extrapolation_s
-        query_rate_hz = drv.query_rate_hz if query_rate_hz is None else query_rate_hz
-        readback = drv.readback if readback is None else readback
         proto = make_protocol(protocol)
-        baud = int(baud) or proto.default_baud
+        # driver_node's settings (None: its defaults); the link is configured from them as
+        # driver_node configures its own (snake_driver.loop.link_config).
+        given: dict[str, typing.Any] = {
+            'frame_rate_hz': frame_rate_hz, 'command_extrapolation_s': extrapolation_s,
+            'query_rate_hz': query_rate_hz, 'readback': readback}
+        drv = DriverSettings(port='sim', protocol=protocol,
+                             baud=int(baud) or proto.default_baud,
+                             **{k: v for k, v in given.items() if v is not None})
+        baud = drv.baud
+        extrapolation_s = drv.command_extrapolation_s
         self.calibration = calibration
         self.board = SimulatedBoard(protocol, calibration, baud=baud,
                                     pulse_phase_s=float(pulse_phase_s))
         self._t = 0.0
         self.line = SimulatedLine(self.board, self._now)
-        config = LinkConfig(port='sim', baud=baud, frame_rate_hz=frame_rate_hz,
-                            readback=readback, query_rate_hz=query_rate_hz)
+        config = link_config(drv)
         self.link, self.chain = servo_chain(proto, calibration, config, extrapolation_s,
                                             serial_factory=lambda **_kw: self.line,
                                             clock=self._now, servo=servo)
