@@ -27,12 +27,12 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from snake_gait.generator import GaitGenerator
 from snake_gait.params import GaitParams
 from snake_sim.cli import keyboard
 from snake_sim.cli.keyboard import KeyboardControl
 from snake_sim.cli.keyboard import KeyboardParams
 from snake_sim.cli.keyboard import KeyboardTeleop
+from snake_sim.evaluation.episode import make_gait_loop
 
 PRESS = p.KEY_WAS_TRIGGERED | p.KEY_IS_DOWN
 
@@ -116,29 +116,48 @@ def test_keyboard_params_name_the_bad_field():
     assert 'up / down arrows' in text and 'off, kinematic, tuned, feedback' in text
 
 
-def test_control_applies_keys_to_the_generator_and_prints_changes():
-    gen = GaitGenerator(GaitParams(omega=1.0))
+def test_control_commands_gait_nodes_loop_and_prints_changes():
+    loop = make_gait_loop(GaitParams(omega=1.0))
+    gen = loop.gen
     stream = io.StringIO()
-    control = KeyboardControl(stream=stream)
+    control = KeyboardControl(loop, stream=stream)
     control.core = KeyboardTeleop(control.params, **gen.targets)
-    control.apply(press(p.B3G_UP_ARROW, p.B3G_LEFT_ARROW), gen)
+    control.apply(press(p.B3G_UP_ARROW, p.B3G_LEFT_ARROW), 0.1)
     assert gen.targets['omega'] == pytest.approx(1.25)
     assert gen.targets['gamma'] == pytest.approx(math.radians(2.0))
-    control.apply(press('c'), gen)
-    assert gen.params.head_correction == 'kinematic'
-    control.apply(press('c'), gen)
-    assert gen.params.head_correction == 'tuned'
-    control.apply(press('g'), gen)
-    assert gen.params.gait == 'caterpillar'
-    control.apply({}, gen)
+    control.apply(press('c'), 0.2)
+    assert loop.params.head_correction == 'kinematic'
+    control.apply(press('c'), 0.3)
+    assert loop.params.head_correction == 'tuned'
+    control.apply(press('g'), 0.4)
+    assert loop.params.gait == 'caterpillar'
+    assert gen.targets['omega'] == pytest.approx(1.25)   # the stream keeps the key's values
+    control.apply({}, 0.5)
+    assert loop.watchdog.last_s == 0.5        # every poll is a gait/command, as teleop's
     lines = stream.getvalue().splitlines()
     assert len(lines) == 4                                 # one per change, none for {}
     assert lines[0].startswith('omega +1.25 rad/s  alpha 30.0 deg  gamma +2.0 deg')
     assert lines[-1].endswith('gait caterpillar  head correction tuned')
 
 
+def test_gait_nodes_watchdog_stops_the_gait_when_the_keyboard_goes_quiet():
+    # The keys go in through gait_node's command input, so its watchdog (0.5 s) applies:
+    # polls stop (a frozen window), the gait ramps to a stop as on the robot.
+    loop = make_gait_loop(GaitParams(omega=0.0), command_rate_hz=50.0, pipeline=True)
+    control = KeyboardControl(loop, stream=io.StringIO())
+    control.start()
+    control.apply(press(p.B3G_UP_ARROW), 0.0)
+    assert loop.gen.targets['omega'] == pytest.approx(0.25)
+    assert not loop.tick(400_000_000).watchdog_stopped     # 0.4 s: still fed
+    tick = loop.tick(600_000_000)                          # 0.6 s: quiet for 0.6 s
+    assert tick.watchdog_stopped
+    assert loop.gen.targets['omega'] == 0.0
+    assert any('no gait/command or cmd_vel' in line.text for line in tick.log)
+
+
 @pytest.mark.sim
-def test_keys_drive_the_simulated_snake_and_space_stops_it():
+@pytest.mark.parametrize('pipeline', [False, True], ids=['direct', 'pipeline'])
+def test_keys_drive_the_simulated_snake_and_space_stops_it(pipeline):
     from snake_sim.evaluation.episode import run_episode
     from snake_sim.physics.params import SimParams
     # 8 presses of the up arrow, 0.1 s apart (one per poll): omega 8 x 0.25 = 2 rad/s.
@@ -157,8 +176,10 @@ def test_keys_drive_the_simulated_snake_and_space_stops_it():
     stream = io.StringIO()
     gait = GaitParams(omega=0.0, alpha=math.radians(41.0), omega_accel_rad_s2=10.0,
                       alpha_rate_rad_s=2.0)
-    res = run_episode(gait, SimParams(objects=()), 5.0,
-                      on_step=KeyboardControl(stream=stream, poll=poll))
+    sp = SimParams(objects=())
+    loop = make_gait_loop(gait, sp, pipeline=pipeline)
+    res = run_episode(gait, sp, 5.0, pipeline=pipeline, gait_loop=loop,
+                      on_step=KeyboardControl(loop, stream=stream, poll=poll))
     s = res.series
     i = {t: int(np.searchsorted(s['t'], t)) for t in (0.5, 2.9, 4.0, 4.99)}
     assert s['omega'][i[2.9]] == pytest.approx(2.0)
@@ -175,8 +196,10 @@ def test_default_polling_goes_through_the_sims_own_client():
     from snake_sim.evaluation.episode import run_episode
     from snake_sim.physics.params import SimParams
     stream = io.StringIO()
-    control = KeyboardControl(stream=stream)
-    res = run_episode(GaitParams(omega=1.0), SimParams(objects=()), 0.3, on_step=control)
+    gait = GaitParams(omega=1.0)
+    loop = make_gait_loop(gait)
+    control = KeyboardControl(loop, stream=stream)
+    res = run_episode(gait, SimParams(objects=()), 0.3, on_step=control, gait_loop=loop)
     assert control.core is not None and control.core.omega == 1.0
     assert res.series['omega'][-1] > 0.0
     assert stream.getvalue().count('\n') == 8    # help (a title, 6 keys) and the start values

@@ -21,8 +21,11 @@ Two layers, in the package's style:
   what BulletClient.getKeyboardEvents() returns) to omega, alpha and gamma commands and
   gait / head-correction switches. No pybullet, no display: tests feed it dicts.
 - KeyboardControl, the glue: an on_step hook for snake_sim.evaluation.episode.run_episode
-  that polls the window's keyboard through the simulation's own client, applies the core's
-  output to the GaitGenerator and prints the live values when they change.
+  that polls the window's keyboard through the simulation's own client and commands
+  gait_node's loop (snake_gait.loop.GaitLoop, the one the run ticks) as the nodes would:
+  the values go in as a gait/command stream, as teleop_node publishes it (so gait_node's
+  command rules and watchdog apply), and a mode key sets the gait parameter, as teleop_node
+  asks gait_node to. It prints the live values when they change.
 
 Keys (KEY_HELP): up / down arrows omega +- omega_step, left / right arrows gamma +-
 gamma_step (left turns left, REP-103), + or ] / - or [ alpha +- alpha_step, space stops
@@ -234,18 +237,24 @@ def format_state(command, gait, head_correction):
 
 class KeyboardControl:
     """
-    An on_step hook for run_episode: keyboard events of the PyBullet window -> the gait.
+    An on_step hook for run_episode: keyboard events of the PyBullet window -> gait_node's loop.
 
-    Polls the keyboard at poll_rate_hz of sim time (the window is paced to real time, so
-    that is also wall time), starting from the generator's targets. poll: callable(sim)
-    returning the events, by default sim.client.getKeyboardEvents() (the window's
-    keyboard, through the simulation's own client). Writes the key help on the first call
-    and a line with the live values whenever they change, to stream (stderr by default). A
-    mode the gait refuses (a ValueError from GaitParams) is reported and skipped.
+    loop: the snake_gait.loop.GaitLoop the run ticks (run_episode's gait_loop; see
+    snake_sim.evaluation.episode.make_gait_loop). Polls the keyboard at poll_rate_hz of sim
+    time (the window is paced to real time, so that is also wall time), starting from the
+    loop's targets. At every poll the current values go to the loop as a gait/command
+    message at that time (GaitLoop.gait_command), the stream teleop_node publishes; a mode
+    key sets the loop's gait parameters (GaitLoop.set_params), as a parameter set on
+    gait_node. poll: callable(sim) returning the events, by default
+    sim.client.getKeyboardEvents() (the window's keyboard, through the simulation's own
+    client). Writes the key help on the first call and a line with the live values whenever
+    they change, to stream (stderr by default), and what gait_node would log about the
+    commands. A mode the gait refuses (a ValueError from GaitParams) is reported and skipped.
     """
 
-    def __init__(self, params=None, poll_rate_hz=30.0, stream=None, poll=None):
-        """Set up; nothing is polled before the first call."""
+    def __init__(self, loop, params=None, poll_rate_hz=30.0, stream=None, poll=None):
+        """Set up; nothing is polled or sent before the first call."""
+        self.loop = loop
         self.params = params if params is not None else KeyboardParams()
         self.poll_period_s = 1.0 / in_range('poll_rate_hz', poll_rate_hz, 0.0, 1000.0,
                                             low_open=True, unit='Hz')
@@ -254,49 +263,56 @@ class KeyboardControl:
         self.core = None
         self._next_poll_s = 0.0
 
-    def _start(self, sim, generator):
-        from snake_sim.physics.bullet import pybullet
-        # The window's own shortcuts (c: contact points, g: the GUI panels, w: wireframe ...)
-        # would fire on our keys as well. Harmless in DIRECT mode.
-        sim.client.configureDebugVisualizer(pybullet.COV_ENABLE_KEYBOARD_SHORTCUTS, 0)
-        t = generator.targets
+    def start(self):
+        """Start from the loop's targets: write the key help and the values."""
+        t = self.loop.gen.targets
         self.core = KeyboardTeleop(self.params, t['omega'], t['alpha'], t['gamma'])
         self._say(self.params.help_text())
-        self._say(format_state(self.core.command(), generator.params.gait,
-                               generator.params.head_correction))
+        self._say(self._state())
 
     def __call__(self, sim, gait_output, generator):
         """Poll and apply the keyboard (run_episode's on_step signature)."""
         if self.core is None:
-            self._start(sim, generator)
+            from snake_sim.physics.bullet import pybullet
+            # The window's own shortcuts (c: contact points, g: the GUI panels, w:
+            # wireframe ...) would fire on our keys as well. Harmless in DIRECT mode.
+            sim.client.configureDebugVisualizer(pybullet.COV_ENABLE_KEYBOARD_SHORTCUTS, 0)
+            self.start()
         if sim.time_s + 1e-9 < self._next_poll_s:
             return
-        self._next_poll_s = sim.time_s + self.poll_period_s
-        self.apply(self.poll(sim), generator)
+        # On a fixed grid: the gait's ticks (50 Hz in the pipeline) do not slow the polls.
+        while self._next_poll_s <= sim.time_s + 1e-9:
+            self._next_poll_s += self.poll_period_s
+        self.apply(self.poll(sim), sim.time_s)
 
-    def apply(self, events, generator):
-        """Apply one poll of key events to generator; returns the KeyOutput."""
-        assert self.core is not None, 'apply() before the first poll'
+    def apply(self, events, now_s):
+        """Apply one poll of key events at now_s (s, the node clock); returns the KeyOutput."""
+        assert self.core is not None, 'apply() before start()'
         out = self.core.on_keys(events)
         changed = out.command is not None
-        if out.command is not None:
-            generator.command(omega=out.command.omega, alpha=out.command.alpha,
-                              gamma=out.command.gamma)
         for field, count, cycle in (('gait', out.cycle_gait, self.params.gait_cycle),
                                     ('head_correction', out.cycle_head_correction,
                                      self.params.head_correction_cycle)):
             for _ in range(count):
-                changed |= self._cycle(generator, field, cycle)
+                changed |= self._cycle(field, cycle)
+        command = self.core.command()
+        for line in self.loop.gait_command(list(Command.NAMES), list(command.values()),
+                                           now_s):
+            self._say(f'gait_node: {line.level}: {line.text}')
         if changed:
-            self._say(format_state(self.core.command(), generator.params.gait,
-                                   generator.params.head_correction))
+            self._say(self._state())
         return out
 
-    def _cycle(self, generator, field, cycle):
-        current = getattr(generator.params, field)
+    def _state(self):
+        assert self.core is not None, '_state() before start()'
+        p = self.loop.params
+        return format_state(self.core.command(), p.gait, p.head_correction)
+
+    def _cycle(self, field, cycle):
+        current = getattr(self.loop.params, field)
         target = next_in_cycle(current, cycle)
         try:
-            generator.set_params(generator.params.replace(**{field: target}))
+            self.loop.set_params(self.loop.params.replace(**{field: target}))
         except ValueError as e:
             self._say(f'keyboard: cannot switch {field} to {target}: {e}')
             return False

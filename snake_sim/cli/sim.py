@@ -338,7 +338,7 @@ def _main(argv):
         return run_from_args(args, parser, argv)
     sim_params, gaits = params_from_args(args, parser)
     from snake_sim.cli.keyboard import KeyboardControl
-    from snake_sim.evaluation.episode import run_episode
+    from snake_sim.evaluation.episode import make_gait_loop, run_episode
     from snake_sim.evaluation.report import write_compare, write_run
 
     t0 = time.perf_counter()
@@ -347,12 +347,14 @@ def _main(argv):
         make_dirs(args.out)
         for label, gp in gaits.items():
             prog = _Progress(label, args.quiet)
-            # In the window the keyboard steers the gait (snake_sim/cli/keyboard.py).
-            keys = KeyboardControl() if args.gui else None
+            # In the window the keyboard steers the gait (snake_sim/cli/keyboard.py) through
+            # gait_node's loop, as teleop_node would.
+            loop = make_gait_loop(gp, sim_params, args.command_rate, args.pipeline)
+            keys = KeyboardControl(loop) if args.gui else None
             res = run_episode(gp, sim_params, args.duration, camera=not args.no_camera,
                               command_rate_hz=args.command_rate, gui=args.gui,
                               real_time=args.gui, progress=prog,
-                              settle_cycles=args.settle_cycles, on_step=keys,
+                              settle_cycles=args.settle_cycles, on_step=keys, gait_loop=loop,
                               pipeline=args.pipeline, actuation=args.actuation,
                               actuation_baud=args.baud, record_topics=not args.no_bag)
             prog.done(res)

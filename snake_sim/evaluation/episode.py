@@ -131,11 +131,13 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
     servo class its chain compensates); actuation_pulse_phase_s: when a PWM board's output
     pulses start (s; the gait ticks at multiples of its period). record_topics: keep what
     gait_node and sim_node would publish, at their rates (result.topics, for a rosbag2).
-    gait_loop (pipeline only): the gait side to tick instead of a GaitLoop built here, with
-    GaitLoop's interface (a GaitLoop whose GaitNodeSettings.rate_hz is the command rate):
-    snake-replay's joy and gait/command drivers, which hand it the bag's messages due
-    before each tick. command_feed: no gait; sim_node's loop alone (SimLoop in sim-owned
-    time, as fast as possible, no lockstep), with command_feed.deliver(sim_loop, t_s)
+    gait_loop: the gait side to tick instead of the GaitLoop built here (make_gait_loop),
+    with GaitLoop's interface (in the pipeline, a GaitLoop whose GaitNodeSettings.rate_hz is
+    the command rate): what commands it while the run goes, e.g. snake-replay's joy and
+    gait/command drivers, which hand it the bag's messages due before each tick, or the
+    keyboard of snake-sim --gui, which sends it gait/command as teleop_node does.
+    command_feed: no gait; sim_node's loop alone (SimLoop in sim-owned time, as fast as
+    possible, no lockstep), with command_feed.deliver(sim_loop, t_s)
     called before the first physics step and after each one (t_s: the sim time reached) to
     hand it the joint_commands due (snake-replay's joint_commands replay); the series'
     gait values are then NaN. Raises ValueError for bad arguments.
@@ -174,7 +176,8 @@ def run_episode(gait_params, sim_params=None, duration_s=10.0, *, camera=False,
         _run_pipeline(run, gait_params, generator, cmd_rate, settings, client, on_start,
                       actuation_pulse_phase_s, record_topics, gait_loop)
     else:
-        _run_direct(run, gait_params, generator, every, client, gui, on_start, record_topics)
+        _run_direct(run, gait_params, generator, every, client, gui, on_start, record_topics,
+                    gait_loop)
     if run.done:
         n_steps, duration_s = run.steps, run.time_s
     wall = run.wall_s
@@ -259,15 +262,48 @@ class _Run:
         self.wall_s = time.perf_counter() - self.wall0
 
 
-def _run_direct(run, gait_params, generator, every, client, gui, on_start, record_topics):
-    """Step the gait every `every` physics steps on the exact head yaw (no nodes)."""
+def make_gait_loop(gait_params, sim_params=None, command_rate_hz=None, pipeline=False,
+                   generator=None):
+    """
+    Return the GaitLoop run_episode ticks for these arguments (gait_node's loop).
+
+    Its rate is the command rate: run_episode's command_rate_hz, default 50 Hz in the
+    pipeline (gait_node's) and the physics rate on the direct path (at most 1000 Hz there,
+    gait_node's limit; the direct path steps it by the physics steps between ticks).
+    generator: what it advances (default GaitGenerator(gait_params)).
+    """
+    if command_rate_hz is None:
+        if pipeline:
+            command_rate_hz = PIPELINE_COMMAND_RATE_HZ
+        else:
+            sp = sim_params if sim_params is not None else SimParams(
+                n_segments=gait_params.n_segments)
+            command_rate_hz = sp.physics_rate_hz
+    if not pipeline:
+        command_rate_hz = min(command_rate_hz, 1000.0)
+    gen = GaitGenerator(gait_params) if generator is None else generator
+    return GaitLoop(gait_params, GaitNodeSettings(rate_hz=command_rate_hz), generator=gen)
+
+
+def _run_direct(run, gait_params, generator, every, client, gui, on_start, record_topics,
+                gait_loop=None):
+    """
+    Step gait_node's loop every `every` physics steps on the exact head yaw (no IMU).
+
+    The loop (snake_gait.loop.GaitLoop.step) is given the simulator's head yaw and yaw rate
+    instead of IMU samples, and advanced by the physics steps between its ticks; its output
+    goes straight to the simulated servos. Sim only: the exact yaw, no sensor and no
+    command path.
+    """
     sp = run.sp
     rate = sp.physics_rate_hz
     sim = SnakeSim(sp, client=client, gui=gui)
     try:
         if on_start is not None:
             on_start(sim)
-        gen = GaitGenerator(gait_params) if generator is None else generator
+        loop = gait_loop if gait_loop is not None else make_gait_loop(
+            gait_params, sp, rate / every, generator=generator)
+        gen = loop.gen
         run.start(sim)
         if record_topics:
             from snake_sim.evaluation.topics import TopicLog
@@ -277,7 +313,7 @@ def _run_direct(run, gait_params, generator, every, client, gui, on_start, recor
         for i in range(run.n_steps):
             if i % every == 0:
                 sensors = HeadSensors(sim.head_yaw, sim.head_yaw_rate)
-                out = gen.step(every / rate, sensors=sensors)
+                out = loop.step(every / rate, sim.time_s, sensors=sensors).output
                 sim.set_joint_targets(out.positions, out.velocities)
                 if run.topics is not None:
                     run.topics.gait_sample(sim.time_s, out)
@@ -323,11 +359,9 @@ def _run_pipeline(run, gait_params, generator, rate_hz, settings, client, on_sta
     the gait at its delivery time.
     """
     sp = run.sp
-    if gait_loop is not None:
-        loop, gen = gait_loop, gait_loop.gen
-    else:
-        gen = GaitGenerator(gait_params) if generator is None else generator
-        loop = GaitLoop(gait_params, GaitNodeSettings(rate_hz=rate_hz), generator=gen)
+    loop = gait_loop if gait_loop is not None else make_gait_loop(
+        gait_params, sp, rate_hz, pipeline=True, generator=generator)
+    gen = loop.gen
     sim_loop, box = _sim_loop(sp, settings, client, pulse_phase_s)
     sim = sim_loop.sim
     try:
