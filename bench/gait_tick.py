@@ -13,13 +13,16 @@
 # limitations under the License.
 
 """
-Time per tick of the gait core: 16 joints (n = 9) with the head correction on.
+Time per tick of gait_node's loop: 16 joints (n = 9) with the head correction on.
 
-Prints median and p99 of GaitGenerator.step() for the kinematic, tuned and feedback
+Prints median and p99 of one tick of gait_node's own loop (snake_gait.loop.GaitLoop: the
+head IMU samples that arrived since the last tick, GaitLoop.imu, then GaitLoop.tick: the
+watchdog, the samples' ages, the gait, the log rules) for the kinematic, tuned and feedback
 modes and sidewinding, in steady state and during crossfades (of correction, of gait).
-The IMU input is what gait_node hands over with a 100 Hz gyro-only head IMU at 50 Hz
-ticks: two samples a tick, 25 and 35 ms old, no orientation (the tuned mode's heading
-hold and the feedback mode's learning both run on them). Target: p99 < 100 us.
+The IMU input is a 100 Hz gyro-only head IMU at 50 Hz ticks: two samples a tick, stamped
+25 and 35 ms before it, no orientation (the tuned mode's heading hold and the feedback
+mode's learning both run on them). Not measured: rclpy's own cost of taking the messages
+and publishing joint_commands. Target: p99 < 100 us.
 This VM's timing varies by up to 2x from one run to the next, so each case runs in ROUNDS
 interleaved rounds and the median round is reported, with the worst round beside it.
 """
@@ -31,8 +34,8 @@ import time
 
 import numpy as np
 
-from snake_gait.corrections import HeadSensors
-from snake_gait.generator import GaitGenerator
+from snake_gait.loop import GaitLoop
+from snake_gait.node_settings import GaitNodeSettings
 from snake_gait.params import GaitParams
 
 TICKS = 2500   # 50 s of gait at 50 Hz: the crossfade case stays inside its 60 s blend
@@ -40,27 +43,34 @@ ROUNDS = 5
 DT = 0.02
 
 
-def imu_samples(i):
-    """Two gyro-only samples as gait_node hands them over (rad/s, with bias, aged)."""
-    return tuple(HeadSensors(None, 0.02 + 0.1 * math.sin((i * DT - age) * 3.9), age)
-                 for age in (0.035, 0.025))
+def imu_messages(loop, i):
+    """Hand loop the tick's two gyro-only samples as gait_node unpacks them (with bias)."""
+    now_s = i * DT
+    for age in (0.035, 0.025):
+        sec, nanosec = divmod(int(round((now_s - age) * 1e9)), 10**9)
+        loop.imu(sec, nanosec, None, 0.02 + 0.1 * math.sin((now_s - age) * 3.9), now_s)
 
 
 def measure(params, sensors=False, switch=None):
-    gen = GaitGenerator(params)
-    for i in range(500):
-        gen.step(DT, imu_samples(i) if sensors else None)
+    loop = GaitLoop(params, GaitNodeSettings(rate_hz=1.0 / DT))
+    tick_ns = int(round(DT * 1e9))
+    for i in range(1, 501):
+        if sensors:
+            imu_messages(loop, i)
+        loop.tick(i * tick_ns)
     if switch is not None:
-        gen.set_params(params.replace(**switch))
+        loop.set_params(params.replace(**switch))
     times = np.empty(TICKS)
     cpu = np.empty(TICKS)
-    for i in range(TICKS):
-        s = imu_samples(i) if sensors else None
+    for k in range(TICKS):
+        i = 501 + k
         c0 = time.thread_time_ns()
         t0 = time.perf_counter_ns()
-        gen.step(DT, s)
-        times[i] = time.perf_counter_ns() - t0
-        cpu[i] = time.thread_time_ns() - c0
+        if sensors:
+            imu_messages(loop, i)
+        loop.tick(i * tick_ns)
+        times[k] = time.perf_counter_ns() - t0
+        cpu[k] = time.thread_time_ns() - c0
     return (np.median(times) / 1e3, np.percentile(times, 99) / 1e3,
             np.percentile(cpu, 99) / 1e3)
 
@@ -78,8 +88,8 @@ def main():
                                                          transition_s=60.0), True,
          {'head_correction': 'feedback'}),
     ]
-    print(f'gait core, 16 joints, {TICKS} ticks x {ROUNDS} rounds each (python '
-          f'{sys.version.split()[0]}, numpy {np.__version__})')
+    print(f'gait_node loop (IMU samples + tick), 16 joints, {TICKS} ticks x {ROUNDS} rounds '
+          f'each (python {sys.version.split()[0]}, numpy {np.__version__})')
     # name -> per round (median us, p99 us, CPU p99 us)
     rounds: dict[str, list[tuple[float, float, float]]] = {name: [] for name, *_ in cases}
     for _ in range(ROUNDS):

@@ -17,8 +17,12 @@ Benchmark of the simulation: real-time factor, physics steps per second, camera 
 
     .venv/bin/python bench/sim_rtf.py [--duration-s 20]
 
-Targets on the 2-core machine: >= 10x real time headless without camera on the wheel
-ground, >= 3x with the 160x120 camera at 30 fps. Prints figures; asserts nothing.
+The runs are the in-process pipeline (run_episode(pipeline=True)): gait_node's loop at 50 Hz
+and sim_node's loop in lockstep, the code the nodes run, without ROS's messaging; each case
+also on the direct path (the gait stepped at the physics rate on the exact head yaw, sim
+only) for comparison. Targets on the 2-core machine, on the pipeline: >= 10x real time
+headless without camera on the wheel ground, >= 3x with the 160x120 camera at 30 fps.
+Prints figures; asserts nothing.
 """
 
 import argparse
@@ -47,10 +51,17 @@ def main():
         ('wheels, camera 320x240 @ 30 fps',
          SimParams(objects=('cubes',), camera_width_px=320, camera_height_px=240), True),
     ]
+    targets = {'wheels, no camera': 10.0, 'wheels, camera 160x120 @ 30 fps': 3.0}
     for label, params, camera in cases:
-        res = run_episode(gait, params, args.duration, camera=camera)
+        res = run_episode(gait, params, args.duration, camera=camera, pipeline=True)
+        direct = run_episode(gait, params, args.duration, camera=camera)
+        target = targets.get(label)
+        verdict = '' if target is None else \
+            f'  (target >= {target:g}x: {"met" if res.real_time_factor >= target else "MISSED"})'
         print(f'  {label:34s} real-time factor {res.real_time_factor:6.1f}x   '
-              f'{res.steps / res.wall_time_s:7.0f} steps/s (whole loop)')
+              f"{res.steps / res.wall_time_s:7.0f} steps/s (the nodes' loops){verdict}\n"
+              f'  {"":34s}   direct path {direct.real_time_factor:6.1f}x   '
+              f'{direct.steps / direct.wall_time_s:7.0f} steps/s (sim only)')
 
     with SnakeSim(SimParams()) as sim:
         sim.set_joint_targets([0.5] + [0.0] * (len(sim.joint_names) - 1))

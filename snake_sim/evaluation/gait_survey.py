@@ -16,7 +16,7 @@
 Every gait on the ground it is meant for: speed, direction, effort; plots and videos.
 
     from snake_sim.evaluation.gait_survey import measure_gait
-    m = measure_gait('sidewinding')          # in process, PyBullet DIRECT, deterministic
+    m = measure_gait('sidewinding')   # in process (the nodes' loops), PyBullet DIRECT
     m.speed_m_s, m.body_lengths_per_cycle, m.direction_deg, m.turn_deg_per_cycle
 
     python -m snake_sim.evaluation.gait_survey --out results/gaits    # (make demo-gaits)
@@ -105,6 +105,9 @@ def measure_gait(gait, duration_s=DURATION_S, warmup_s=WARMUP_S, sim_params=None
     """
     Run gait on its ground (GAIT_GROUNDS) in process and return a GaitMeasurement.
 
+    The run is run_episode(pipeline=True): gait_node's and sim_node's loops, the ideal
+    command path.
+
     gait_overrides: GaitParams fields (omega, alpha, sidewinding_phase_offset_rad, ...);
     sim_params: a SimParams (default: the gait's ground). The window is warmup_s to the end.
     Raises ValueError for bad arguments.
@@ -115,13 +118,9 @@ def measure_gait(gait, duration_s=DURATION_S, warmup_s=WARMUP_S, sim_params=None
     if not 0.0 <= warmup_s < duration_s:
         raise ValueError(f'warmup_s = {warmup_s!r} is not allowed: it must be in [0, '
                          f'duration_s = {duration_s!r})')
-    power = []
-
-    def on_step(sim, out, gen):
-        # Before the step: the torques and speeds of the step just made.
-        power.append((sim.time_s, float(np.abs(sim.joint_efforts * sim.joint_velocities).sum())))
-
-    res = run_episode(gp, sp, duration_s, on_step=on_step)
+    # The nodes' own loops: gait_node's at its 50 Hz, sim_node's in lockstep (the ideal
+    # command path), as snake-sim --pipeline and the launch files run them.
+    res = run_episode(gp, sp, duration_s, pipeline=True)
     s = res.series
     t = s['t']
     i0 = int(np.searchsorted(t, warmup_s))
@@ -135,9 +134,9 @@ def measure_gait(gait, duration_s=DURATION_S, warmup_s=WARMUP_S, sim_params=None
     left = float((-step[:, 0] * sn + step[:, 1] * c).sum())
     dist = math.hypot(ahead, left)
     cycles = span * abs(gp.omega) / (2.0 * math.pi)
-    pt = np.array(power)
-    in_window = pt[:, 0] >= t[i0]
-    mean_power = float(pt[in_window, 1].mean()) if in_window.any() else 0.0
+    # The servos' work: sum |torque x joint speed| at every physics step of the window.
+    power = np.abs(s['joint_efforts'][i0:] * s['joint_velocities'][i0:]).sum(axis=1)
+    mean_power = float(power.mean()) if power.size else 0.0
     weight = mass_kg(sp) * GRAVITY_M_S2
     moved = cycles > 0 and dist / cycles / sp.body_length_m >= 0.05
     return GaitMeasurement(

@@ -31,7 +31,8 @@ from snake_common import quaternion
 # rest (head_xyz, head_vel, head_yaw, head_yaw_rate, tail_xy, com_xy, com_vel, body_yaw,
 # imu_angvel, imu_acc) is derived from them after the run, vectorised.
 _SCALARS = ('t', 'phase', 'omega', 'alpha', 'gamma', 'correction')
-_JOINT_SERIES = ('joint_targets', 'joint_target_vel', 'joint_positions', 'joint_velocities')
+_JOINT_SERIES = ('joint_targets', 'joint_target_vel', 'joint_positions', 'joint_velocities',
+                 'joint_efforts')
 
 
 class SeriesRecorder:
@@ -72,6 +73,7 @@ class SeriesRecorder:
         js = sim._js
         series['joint_positions'][i] = [j[0] for j in js]
         series['joint_velocities'][i] = [j[1] for j in js]
+        series['joint_efforts'][i] = [j[3] for j in js]
         if out is None:
             for k in ('phase', 'omega', 'alpha', 'gamma', 'correction'):
                 series[k][i] = math.nan
