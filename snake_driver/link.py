@@ -906,12 +906,19 @@ class ServoLink:
         return self._wake(self._clock())
 
     def _wake(self, now: float) -> float:
+        if self._pending is not None:
+            # A reply is awaited: no query goes before it is in (nor, on a half-duplex bus,
+            # a frame). Wake when its last byte is due on the line, then every millisecond
+            # until it is in or times out; a queued query or a held frame must not make the
+            # link spin meanwhile.
+            frame_t = math.inf if self.protocol.half_duplex else self._next_frame_t
+            reply_t = self._line_free_t if self._line_free_t > now else now + 0.001
+            wake = min(frame_t, reply_t, now + 0.02)
+            return max(wake, self._line_free_t - _PACING_SLACK_S)
         query_t = now if self._query_queue else self._next_query_t
         if self._query_deferred:
             query_t = self._next_frame_t    # it goes in the gap after the next frame
         wake = min(self._next_frame_t, query_t, now + 0.02)
-        if self._pending is not None:
-            wake = min(wake, now + 0.001)
         return max(wake, self._line_free_t - _PACING_SLACK_S)
 
     def _sleep(self, now: float) -> None:

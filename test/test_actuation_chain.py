@@ -87,6 +87,28 @@ class Rig:
 
 
 @pytest.mark.parametrize('protocol', ['ssc32', 'maestro', 'lsc', 'lx16a'])
+def test_the_link_sleeps_while_a_reply_is_awaited(protocol):
+    # wake_s() is how long the link's thread sleeps (ServoLink._sleep). With a reply awaited
+    # and a query queued behind it, or a frame a half-duplex bus holds back, it once said
+    # "now": the LX-16A link's thread spun through every reply, 160,000 polls a second,
+    # a core and the GIL taken from driver_node (and from the simulation, in process).
+    rig = Rig(protocol)
+    polls = []
+    poll = rig.link.poll
+    rig.link.poll = lambda: polls.append(rig.t) or poll()
+    for k in range(1, 101):                     # 2 s of commands at 50 Hz
+        rig.run_to(0.02 * k)
+        rig.chain.command(0.02 * k, np.full(16, 0.1 * math.sin(k / 10.0)), np.zeros(16))
+    status = rig.link.status()
+    assert status.link_up and status.missed_replies == 0
+    assert status.frames_sent >= 0.8 * 2.0 * min(50.0, status.frame_rate_limit_hz)
+    # Frames (50/s) and queries (10 rounds/s, a query per servo on a bus), a few wakes each.
+    assert len(polls) < 2.0 * 1500, f'{len(polls)} polls in 2 s'
+    if rig.link.protocol.knows_position:
+        assert status.readback_age_s < 0.2                # the replies still come in
+
+
+@pytest.mark.parametrize('protocol', ['ssc32', 'maestro', 'lsc', 'lx16a'])
 @pytest.mark.parametrize('phase_s', [0.0, 0.0071, 0.0133])
 def test_the_board_output_follows_a_stamped_ramp_without_lag(protocol, phase_s):
     # Every joint on a ramp of 0.5 rad/s from -0.3 rad, commanded at 50 Hz with stamps and
