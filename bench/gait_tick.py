@@ -43,20 +43,22 @@ ROUNDS = 5
 DT = 0.02
 
 
-def imu_messages(loop, i):
-    """Hand loop the tick's two gyro-only samples as gait_node unpacks them (with bias)."""
+def imu_messages(i):
+    """The tick's two gyro-only samples as gait_node unpacks them (with bias): imu() args."""
     now_s = i * DT
+    out = []
     for age in (0.035, 0.025):
         sec, nanosec = divmod(int(round((now_s - age) * 1e9)), 10**9)
-        loop.imu(sec, nanosec, None, 0.02 + 0.1 * math.sin((now_s - age) * 3.9), now_s)
+        out.append((sec, nanosec, None, 0.02 + 0.1 * math.sin((now_s - age) * 3.9), now_s))
+    return out
 
 
 def measure(params, sensors=False, switch=None):
     loop = GaitLoop(params, GaitNodeSettings(rate_hz=1.0 / DT))
     tick_ns = int(round(DT * 1e9))
     for i in range(1, 501):
-        if sensors:
-            imu_messages(loop, i)
+        for args in imu_messages(i) if sensors else ():
+            loop.imu(*args)
         loop.tick(i * tick_ns)
     if switch is not None:
         loop.set_params(params.replace(**switch))
@@ -64,10 +66,11 @@ def measure(params, sensors=False, switch=None):
     cpu = np.empty(TICKS)
     for k in range(TICKS):
         i = 501 + k
+        messages = imu_messages(i) if sensors else ()
         c0 = time.thread_time_ns()
         t0 = time.perf_counter_ns()
-        if sensors:
-            imu_messages(loop, i)
+        for args in messages:
+            loop.imu(*args)
         loop.tick(i * tick_ns)
         times[k] = time.perf_counter_ns() - t0
         cpu[k] = time.thread_time_ns() - c0

@@ -291,6 +291,8 @@ class GaitLoop:
         if out.flags:
             p = self.params
             for flag in sorted(out.flags):
+                if self._throttled(flag, EVENT_WARN_PERIOD_S, now_s):
+                    continue        # not formatted: a flag can be up at every tick
                 text = _FLAG_TEXT[flag].format(g=out.correction_g, lim=p.joint_limit_rad,
                                                gt=self.gen.targets['gamma'],
                                                v=p.servo_max_speed_rad_s)
@@ -302,8 +304,11 @@ class GaitLoop:
         # One line per key and period on the node clock: the gait's events, the flags and
         # the IMU's problems come from one call site each, so a per-site throttle would hide
         # all but one kind.
-        last = self._logged.get(key)
-        if last is not None and 0.0 <= now_s - last < period_s:
+        if self._throttled(key, period_s, now_s):
             return
         self._logged[key] = now_s
         log.append(LogLine(level, text))
+
+    def _throttled(self, key: str, period_s: float, now_s: float) -> bool:
+        last = self._logged.get(key)
+        return last is not None and 0.0 <= now_s - last < period_s
