@@ -44,7 +44,7 @@ DT = 0.02
 
 
 def imu_messages(i):
-    """The tick's two gyro-only samples as gait_node unpacks them (with bias): imu() args."""
+    """Return the tick's two gyro-only samples (with bias) as gait_node's imu() args."""
     now_s = i * DT
     out = []
     for age in (0.035, 0.025):
