@@ -17,7 +17,7 @@ The head correction through the robot's actuation chain, in process, at ten fram
 
     .venv/bin/python bench/robot_path.py [--boards ssc32,lx16a,lsc] [--phases 10]
         [--modes off,tuned,tuned-board,feedback] [--warmup-s 20] [--measure-s 8] [--jobs 2]
-        [--steps] [--wire [--only-wire]] [--out bench_out/robot_path]
+        [--steps] [--wire [--only-wire] [--wire-repeats 3]] [--out bench_out/robot_path]
 
 Path: the in-process pipeline (gait loop at 50 Hz, the realistic head IMU) with the
 command path of the robot: the driver's ActuationChain and ServoLink (frames at the
@@ -120,16 +120,17 @@ def _one(job):
 
 def _wire(job):
     from snake_sim.evaluation.pipeline import PipelineRun, run_nodes
-    board, mode, warmup_s, measure_s, out, domain = job
+    board, mode, warmup_s, measure_s, out, domain, repeat = job
     baud, servo = BOARDS[board]
     run = PipelineRun(mode=_mode_of(mode), profile='realistic', clock='real_time',
                       warmup_s=warmup_s, measure_s=measure_s, wire=board, wire_baud=baud,
                       sim_overrides=(('servo_profile', servo),),
                       gait_overrides=_gait_of(board, mode))
     t0 = time.perf_counter()
-    rep = run_nodes(run, os.path.join(out, 'wire', f'{board}-{mode}'), domain_id=domain)
+    rep = run_nodes(run, os.path.join(out, 'wire', f'{board}-{mode}-{repeat}'),
+                    domain_id=domain)
     y = rep['head_yaw_rate_deg_s']
-    return {'board': board, 'mode': mode, 'path': 'wire', 'peak': y['peak'],
+    return {'board': board, 'mode': mode, 'path': 'wire', 'repeat': repeat, 'peak': y['peak'],
             'peak_unfiltered': y['peak_unfiltered'], 'rms': y['rms'],
             'speed_m_s': rep['speed_m_s'], 'real_time_factor': rep['real_time_factor'],
             'dropped_backlog_s': rep['params']['run'].get('dropped_backlog_s'),
@@ -228,7 +229,10 @@ def main(argv=None):
     ap.add_argument('--steps', action='store_true')
     ap.add_argument('--wire', action='store_true',
                     help='also through the wire: gait_node, driver_node and sim_node as '
-                    'processes, a pty, real time (one run per board and mode)')
+                    'processes, a pty, real time (--wire-repeats runs per board and mode)')
+    ap.add_argument('--wire-repeats', type=int, default=3,
+                    help='runs per board and mode through the wire (the frame and pulse '
+                    'phases are new each run; the table gives worst / median / best)')
     ap.add_argument('--domain-id', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 57)))
     ap.add_argument('--only-wire', action='store_true', help='skip the in-process sweep')
     ap.add_argument('--out', default='bench_out/robot_path')
@@ -313,26 +317,18 @@ def main(argv=None):
             print(f'| {b} | {_step_cells(steps, b)} |')
     wire: list[dict] = []
     if a.wire:
-        # One run at a time: real time needs the cores (each run has its own domain).
-        wire = [_wire((b, m, a.warmup_s, a.measure_s, a.out, a.domain_id + i))
-                for i, (b, m) in enumerate((b, m) for b in boards for m in modes
-                                           if m != 'tuned-board' or b in BOARD_TABLES)]
+        # One run at a time: real time needs the cores (each run has its own domain). The
+        # repeats go round the configurations, so that a slow change of the machine's load
+        # spreads over all of them.
+        configs = [(b, m) for b in boards for m in modes
+                   if m != 'tuned-board' or b in BOARD_TABLES]
+        jobs_w = [(b, m, r) for r in range(max(1, a.wire_repeats)) for b, m in configs]
+        wire = [_wire((b, m, a.warmup_s, a.measure_s, a.out, a.domain_id + i, r))
+                for i, (b, m, r) in enumerate(jobs_w)]
         print('\n# through the wire: gait_node -> driver_node -> pty -> sim_node (board '
               'model, servo model), separate processes, real time; the frame phase is '
-              'whatever it is')
-        print('| board | mode | filtered peak | unfiltered | RMS | ratio peak | ratio RMS | '
-              'in process, median phase | sim time dropped s |')
-        print('|---|---|---|---|---|---|---|---|---|')
-        for b in boards:
-            off_wire = next((w for w in wire if w['board'] == b and w['mode'] == 'off'), None)
-            for w in (w for w in wire if w['board'] == b):
-                inproc = next((e['peak_median'] for e in table
-                               if e['board'] == b and e['mode'] == w['mode']), math.nan)
-                rp = off_wire['peak'] / w['peak'] if off_wire else math.nan
-                rr = off_wire['rms'] / w['rms'] if off_wire else math.nan
-                print(f"| {b} {BOARDS[b][0]} | {w['mode']} | {w['peak']:.1f} | "
-                      f"{w['peak_unfiltered']:.1f} | {w['rms']:.1f} | {rp:.1f}x | {rr:.1f}x | "
-                      f"{inproc:.1f} | {_fmt(w.get('dropped_backlog_s'), '.2f')} |")
+              f'whatever it is; {max(1, a.wire_repeats)} runs each')
+        print('\n'.join(_wire_rows(wire, table)))
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, 'robot_path.json'), 'w', encoding='utf-8') as f:
         json.dump({'runs': rows, 'table': table, 'steps': steps, 'wire': wire,
@@ -341,6 +337,39 @@ def main(argv=None):
         _write_docs(a.write_docs, {'runs': rows, 'table': table, 'steps': steps,
                                    'wire': wire, 'args': vars(a)})
     return 0
+
+
+def _wire_groups(wire):
+    """Return {(board, mode): [runs]} of the wire runs, in their order."""
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for w in wire:
+        groups.setdefault((w['board'], w['mode']), []).append(w)
+    return groups
+
+
+def _wire_rows(wire, table):
+    """Return the markdown table of the wire runs: worst / median / best of each row."""
+    rows = ['| board | mode | peak worst / median / best | unfiltered worst | RMS worst / '
+            'median | x peak (worst) | x RMS (worst) | in process, worst / median phase | '
+            'sim time dropped s |', '|---|---|---|---|---|---|---|---|---|']
+    groups = _wire_groups(wire)
+    for (b, m), runs in groups.items():
+        peaks = sorted(w['peak'] for w in runs)
+        rms = sorted(w['rms'] for w in runs)
+        off = groups.get((b, 'off'))
+        off_peak = float(np.median([w['peak'] for w in off])) if off else None
+        off_rms = float(np.median([w['rms'] for w in off])) if off else None
+        e = next((e for e in table if e['board'] == b and e['mode'] == m), None)
+        inproc = f"{e['peak_worst']:.1f} / {e['peak_median']:.1f}" if e else '-'
+        dropped = max((w.get('dropped_backlog_s') or 0.0) for w in runs)
+        rows.append(
+            f'| {b} {BOARDS[b][0]} | {m} | {peaks[-1]:.1f} / {float(np.median(peaks)):.1f} / '
+            f"{peaks[0]:.1f} | {max(w['peak_unfiltered'] for w in runs):.1f} | "
+            f'{rms[-1]:.1f} / {float(np.median(rms)):.1f} | '
+            f"{_fmt(off_peak / peaks[-1] if off_peak else None, suffix='x')} | "
+            f"{_fmt(off_rms / rms[-1] if off_rms else None, suffix='x')} | {inproc} | "
+            f'{dropped:.2f} |')
+    return rows
 
 
 def _fmt(x, spec='.1f', suffix=''):
@@ -398,32 +427,25 @@ def _write_docs(path, data):
             lines.append(f'| {b} | {_step_cells(steps, b)} |')
     wire = data.get('wire') or []
     if wire:
+        n = max(len(v) for v in _wire_groups(wire).values())
         lines += ['', '## Through the wire', '',
                   "gait_node -> driver_node -> a pseudo-terminal -> sim_node's board model -> "
                   'PyBullet, as separate processes in real time on this machine (what '
-                  'launch/hil.launch.py runs); the frame phase is whatever it is. '
+                  'launch/hil.launch.py runs); the frame and pulse phases are whatever they '
+                  f'are, new each run. {n} run{"s" if n != 1 else ""} per row, '
                   f'{args.get("warmup_s", 20):g} s warm-up, {args.get("measure_s", 8):g} s '
-                  'measured; "in process" is the median phase of the table above.', '',
-                  '| board | mode | peak | unfiltered | RMS | x peak | x RMS | in process, '
-                  'median phase |', '|---|---|---|---|---|---|---|---|']
-        table = data.get('table', ())
-        for w in wire:
-            off = next((o for o in wire if o['board'] == w['board'] and o['mode'] == 'off'),
-                       None)
-            inproc = next((e['peak_median'] for e in table
-                           if e['board'] == w['board'] and e['mode'] == w['mode']), None)
-            lines.append(
-                f"| {w['board']} {BOARDS[w['board']][0]} | {w['mode']} | {w['peak']:.1f} | "
-                f"{w['peak_unfiltered']:.1f} | {w['rms']:.1f} | "
-                f"{_fmt(off['peak'] / w['peak'] if off else None, suffix='x')} | "
-                f"{_fmt(off['rms'] / w['rms'] if off else None, suffix='x')} | "
-                f'{_fmt(inproc)} |')
-        pairs = [(w['peak'], next((e['peak_median'] for e in table if e['board'] == w['board']
-                                   and e['mode'] == w['mode']), None)) for w in wire]
-        pairs = [(a, b) for a, b in pairs if b]
-        close = sum(abs(b - a) <= 0.15 * a for a, b in pairs)
-        lines += ['', f"The in-process median phase within 15 % of the wire's peak: {close} of "
-                  f'{len(pairs)} rows.']
+                  'measured; x = the median of off\'s runs / the worst run; "in process" is '
+                  'the worst / median phase of the table above.', '']
+        lines += _wire_rows(wire, data.get('table', ()))
+        pairs: list[tuple[float, float]] = []
+        for (b, m), runs in _wire_groups(wire).items():
+            inproc = next((e['peak_median'] for e in data.get('table', ())
+                           if e['board'] == b and e['mode'] == m), None)
+            if inproc:
+                pairs.append((float(np.median([w['peak'] for w in runs])), float(inproc)))
+        close = sum(abs(y - x) <= 0.15 * x for x, y in pairs)
+        lines += ['', "The in-process median phase within 15 % of the wire's median run: "
+                  f'{close} of {len(pairs)} rows.']
     text = '\n'.join(lines) + '\n'
     if path == '-':
         sys.stdout.write(text)

@@ -46,7 +46,8 @@ def gait(mode, n_segments=9, **kw):
 def realistic(**changes):
     # The realistic IMU with the ideal servo and command path: the figures these targets
     # were set for. With the profile's hobby servo, and through a board's chain, the
-    # figures are bench/robot_path.py's (test_robot_path.py holds their floor).
+    # figures are bench/robot_path.py's (docs/robot_path.md; the LX-16A test below holds
+    # a floor under one of them).
     changes.setdefault('servo_profile', 'ideal')
     return SimParams.profile('realistic', **changes)
 
@@ -138,3 +139,23 @@ def test_feedback_with_heading_hold_stays_flat_with_a_perfect_imu():
     peaks = [np.max(np.abs(rate[(t >= a) & (t < a + 10.0)])) for a in range(20, 90, 10)]
     assert max(peaks[1:]) <= 1.3 * peaks[0] + 0.2
     assert max(peaks) < 3.0
+
+
+@pytest.mark.sim
+def test_feedback_holds_through_the_lx16a_chain():
+    # The robot's path in process (bench/robot_path.py's lx16a rows): gait_node's loop, the
+    # driver's chain and link on the simulation's clock, the bus board and the LX-16A servo
+    # model (resolution, deadband, backlash), at the worst of its ten frame phases (8 ms):
+    # docs/robot_path.md gives off 237.1, feedback 12.4 deg/s there, RMS 3.6.
+    from snake_sim.evaluation.pipeline import PipelineRun, run_in_process
+    figures = {}
+    for mode in ('off', 'feedback'):
+        run = PipelineRun(mode=mode, profile='realistic', warmup_s=20.0, measure_s=8.0,
+                          sim_overrides=(('actuation', 'lx16a'), ('actuation_phase_s', 0.008),
+                                         ('actuation_baud', 115200), ('servo_profile', 'lx16a'),
+                                         ('actuation_pulse_phase_s', 0.0)))
+        figures[mode] = run_in_process(run)['head_yaw_rate_deg_s']
+    off, fb = figures['off'], figures['feedback']
+    assert off['peak'] > 220.0
+    assert off['peak'] / fb['peak'] >= 15.0, (off['peak'], fb['peak'])
+    assert off['rms'] / fb['rms'] >= 35.0, (off['rms'], fb['rms'])
