@@ -175,6 +175,24 @@ class Listener:
             future.cancel()
         raise AssertionError(f'{what} did not answer')
 
+    def wait_for_left_steering(self, commands, timeout_s=10.0):
+        """
+        Wait until the gait/command (arrival, msg) pairs in commands steer left; return gammas.
+
+        Left: some gamma above 0.02 rad and their sum positive (the seek's turn grows over
+        its first commands; on balance it steers toward a can to the left). AssertionError
+        with the last 20 gammas if it does not within timeout_s.
+        """
+        def gammas():
+            # No lock: wait_for holds it while it calls the predicate.
+            return [dict(zip(m.name, m.position))['gamma'] for _t, m in list(commands)]
+        steering = self.wait_for(lambda: max(gammas()) > 0.02 and sum(gammas()) > 0.0,
+                                 timeout_s)
+        with self.lock:
+            values = gammas()
+        assert steering, f'not steering left: last gammas {values[-20:]}'
+        return values
+
     def close(self):
         import rclpy
         self._stop.set()

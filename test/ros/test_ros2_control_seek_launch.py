@@ -109,16 +109,9 @@ class TestRos2ControlSeekLaunch(unittest.TestCase):
         r = self._enable(True)
         self.assertTrue(r.success)
         self.assertTrue(self.ros.wait_for(lambda: len(self.commands) > 20, 20.0))
-
-        def gammas():
-            # No lock: wait_for holds it while it calls the predicate.
-            return [dict(zip(m.name, m.position))['gamma'] for _t, m in list(self.commands)]
         # Steering left, toward the can (about 20 deg left), as test_seek_launch.py checks
         # on the direct path.
-        steering = self.ros.wait_for(lambda: max(gammas()) > 0.02 and sum(gammas()) > 0.0,
-                                     10.0)
-        with self.ros.lock:
-            self.assertTrue(steering, gammas()[-20:])
+        self.ros.wait_for_left_steering(self.commands)
         time.sleep(4.0)
         with self.ros.lock:
             end = self.body[-1][1].pose.pose.position

@@ -147,17 +147,10 @@ class TestSeekLaunch(unittest.TestCase):
         self.assertTrue(self.ros.wait_for(lambda: len(self.commands) > 20, 20.0))
         self.assertTrue(self.ros.wait_for(lambda: self._state() == 'approach', 10.0),
                         self._state())
-
-        def gammas():
-            # No lock: wait_for holds it while it calls the predicate.
-            return [dict(zip(m.name, m.position))['gamma'] for _t, m in list(self.commands)]
         # Steering left, toward the can (20 deg left): gamma = turn_gain (0.3 in
         # config/seek.yaml) x the bearing averaged over bearing_window_s, so it grows over
         # the first commands of the approach; on balance it is positive.
-        steering = self.ros.wait_for(lambda: max(gammas()) > 0.02 and sum(gammas()) > 0.0,
-                                     10.0)
-        with self.ros.lock:
-            self.assertTrue(steering, gammas()[-20:])
+        self.ros.wait_for_left_steering(self.commands)
         time.sleep(4.0)
         with self.ros.lock:
             end = self.body[-1][1].pose.pose.position
