@@ -775,6 +775,27 @@ class SimulatedBoard:
                 out.append(j.angle_rad(pw))
         return out
 
+    def step_targets(self, t_s: float, step_s: float) -> list[float]:
+        """
+        Return each joint's mean angle target over [t_s, t_s + step_s], rad (NaN: not driven).
+
+        What a servo is driven to over one physics step. A PWM board's new width starts at
+        its pulse's edge, which falls between two steps: sampled at the steps instead, the
+        edges would seem to come up to a step late in a pattern that repeats (every 5 pulses
+        at 240 Hz), a ripple no robot has. So the step's target is the two widths weighed by
+        the part of the step before and after the edge; without pulses (a bus servo) a moving
+        target is linear over a step, and the mean is that of its ends.
+        """
+        t1 = t_s + step_s
+        a = self.joint_targets(t_s)
+        b = self.joint_targets(t1)
+        if self.board.pulse_period_s is not None:
+            edge = self.board.pulse_start_s(t1)
+            before = min(max((edge - t_s) / step_s, 0.0), 1.0) if edge > t_s else 1.0
+        else:
+            before = 0.5
+        return [before * x + (1.0 - before) * y for x, y in zip(a, b)]
+
     def reset(self, now_s: float) -> None:
         """Power-cycle the board at now_s (s)."""
         self.board.reset(now_s)

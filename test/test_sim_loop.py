@@ -244,6 +244,39 @@ def test_a_lockstep_command_arrives_at_its_clock_and_a_held_one_keeps_its_own_ti
     assert [c[0] for c in loop.follower.calls[-2:]] == [4 * stamp * 1e-9] * 2
 
 
+def test_behind_a_serial_line_each_step_drives_the_boards_mean_over_it(make, tmp_path):
+    # The board's pulse edges fall between the physics steps: each step drives the servos
+    # with the board's mean output over it (SimulatedBoard.step_targets), as the in-process
+    # path's BoardActuation does, not with the pulse at the step's start (a width that
+    # seemed to come up to a step late at some edges, in a pattern locked to the gait).
+    from snake_driver.protocols import make_protocol
+    clock = FakeClocks()
+    loop = make(clock, real_time=True, serial_port=str(tmp_path / 'tty'),
+                serial_protocol='ssc32')
+    bridge = loop.open_serial_line()
+    board = bridge.board
+    j1 = loop.index[board.calibration.names[0]]
+    ch = board.calibration.channels[0]
+    proto = make_protocol('ssc32')
+    board.feed(proto.encode_move([(ch, 1500.0)], None), 0.0)
+    board.feed(proto.encode_move([(ch, 1900.0)], 100.0), 0.5)
+    dt = loop.params.dt_s
+    clock.advance(0.5)
+    loop.tick()
+    got, expect = [], []
+    for _ in range(int(round(0.12 / dt))):
+        t = loop.sim.time_s - loop.sim_at_wall0_s
+        clock.advance(dt)
+        loop.tick()
+        got.append(loop.sim.joint_targets[j1])
+        expect.append(board.step_targets(t, dt)[0])
+    assert got == pytest.approx(expect, abs=1e-12)
+    # Some step holds a pulse edge: its target lies strictly between the widths before and
+    # after it, which sampling at the steps' starts never gives.
+    widths = {round(board.joint_targets(0.5 + k * 0.02 + 0.001)[0], 9) for k in range(7)}
+    assert len(widths) > 2 and any(round(g, 9) not in widths for g in got), got
+
+
 def test_the_loop_imports_no_rclpy():
     code = ('import sys; import snake_sim.physics.loop; '
             "sys.exit('rclpy' in sys.modules)")

@@ -17,7 +17,7 @@ The simulation behind a serial line: a pty the real driver_node opens (no rclpy)
 
     board = SimulatedBoard('ssc32', calibration)          # snake_driver.boards
     bridge = SerialBridge(board, '/tmp/snake_servo', clock)
-    ...  bridge.joint_targets(board_time_s)                # every physics step
+    ...  bridge.step_targets(board_time_s, step_s)         # every physics step
     bridge.close()
 
 SerialBridge makes a pseudo-terminal, puts a symlink to its slave at path (the `port` the
@@ -192,6 +192,11 @@ class SerialBridge:
         """Return the joints' angle targets at board time t_s, rad (NaN: no pulse)."""
         with self._lock:
             return self.board.joint_targets(t_s)
+
+    def step_targets(self, t_s: float, step_s: float) -> list[float]:
+        """Return the joints' mean angle targets over a step from t_s, rad (NaN: no pulse)."""
+        with self._lock:
+            return self.board.step_targets(t_s, step_s)
 
     def close(self) -> None:
         """Stop serving and the reader, close the pty and remove the symlink."""

@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 from snake_driver.actuation import actuation_timing, ActuationChain, ActuationTiming
 from snake_driver.actuation import servo_chain
-from snake_driver.boards import PULSE_PERIOD_S, SimulatedBoard
+from snake_driver.boards import SimulatedBoard
 from snake_driver.calibration import Calibration
 from snake_driver.loop import link_config
 from snake_driver.node_settings import DriverSettings
@@ -149,7 +149,6 @@ class BoardActuation:
         self.timing: ActuationTiming = actuation_timing(self.link)
         self.phase_s = float(phase_s)
         self.step_s = float(step_s)
-        self._pulse_period_s = PULSE_PERIOD_S.get(protocol) or 0.0
         self._connected = False
         self._wake = self.phase_s
         self._hold = np.zeros(len(calibration.joints))
@@ -211,21 +210,12 @@ class BoardActuation:
         """
         Return (angles rad, velocities 0): the servos' targets over the step from t_s.
 
-        The mean over the physics step [t_s, t_s + step_s] of what the board outputs: a
-        servo sees a new pulse width at its pulse's edge, which falls between two physics
-        steps; sampled at the steps instead, the edges would seem to come up to a step late
-        in a pattern that repeats (every 5 pulses at 240 Hz), a ripple no robot has.
+        The mean over the physics step [t_s, t_s + step_s] of what the board outputs
+        (SimulatedBoard.step_targets: a PWM board's pulse edges fall between the steps), as
+        sim_node's serial line reads its board.
         """
-        t1 = t_s + self.step_s
-        self.advance(t1)
-        a = np.asarray(self.board.joint_targets(t_s), dtype=float)
-        b = np.asarray(self.board.joint_targets(t1), dtype=float)
-        if self._pulse_period_s > 0.0:
-            edge = self.board.board.pulse_start_s(t1)
-            before = min(max((edge - t_s) / self.step_s, 0.0), 1.0) if edge > t_s else 1.0
-        else:
-            before = 0.5                 # a moving width is linear over a step
-        pos = before * a + (1.0 - before) * b
+        self.advance(t_s + self.step_s)
+        pos = np.asarray(self.board.step_targets(t_s, self.step_s), dtype=float)
         # Before the first pulse (and for a limp servo) there is no target: hold the pose.
         pos = np.where(np.isfinite(pos), pos, self._hold)
         return pos, np.zeros_like(pos)

@@ -291,7 +291,9 @@ class SimLoop:
                 f'{self.serial.path}')
 
     def _apply_serial(self, bridge: 'SerialBridge') -> None:
-        targets = bridge.joint_targets(self.sim.time_s - self.sim_at_wall0_s)
+        # The board's mean output over the physics step (its pulse edges fall between the
+        # steps), as the in-process path's BoardActuation reads it.
+        targets = bridge.step_targets(self.sim.time_s - self.sim_at_wall0_s, self.params.dt_s)
         pos = np.full(len(self.names), math.nan)
         pos[self._serial_index] = targets
         self.sim.set_servo_targets(pos)
