@@ -141,6 +141,7 @@ def test_integrated_orientation_drifts_with_the_bias():
 def test_the_sensor_fields_are_validated_with_their_names():
     for field, bad in (('imu_rate_hz', 0.0), ('imu_rate_hz', 1000.0), ('imu_latency_s', -0.1),
                        ('gyro_noise_rad_s', -1.0), ('servo_deadband_rad', 1.0),
+                       ('imu_bandwidth_hz', -1.0), ('imu_bandwidth_hz', 120.0),
                        ('imu_orientation', 'magnetic'), ('sensor_seed', -1)):
         with pytest.raises(ValueError, match=field):
             SimParams(**{field: bad})
@@ -149,11 +150,43 @@ def test_the_sensor_fields_are_validated_with_their_names():
 def test_the_realistic_profile_is_the_issue_s():
     sp = SimParams.profile('realistic')
     got = (sp.imu_rate_hz, sp.imu_latency_s, sp.gyro_noise_rad_s, sp.gyro_bias_rad_s,
-           sp.imu_orientation, sp.servo_max_speed_rad_s)
-    assert got == (100.0, 0.03, 0.01, 0.02, 'absent', 6.0)
+           sp.imu_orientation, sp.servo_max_speed_rad_s, sp.imu_bandwidth_hz)
+    assert got == (100.0, 0.03, 0.01, 0.02, 'absent', 6.0, 42.0)
     assert SimParams.profile('ideal') == SimParams()
     with pytest.raises(FileNotFoundError):
         SimParams.profile('no_such_profile')
+
+
+def _amplitude(samples, hz):
+    t = np.array([s.t_s for _, s in samples])
+    z = np.array([s.angular_velocity[2] for _, s in samples])
+    keep = t > 0.5                             # past any start-up
+    t, z = t[keep], z[keep]
+    basis = np.column_stack([np.sin(2 * math.pi * hz * t), np.cos(2 * math.pi * hz * t),
+                             np.ones_like(t)])
+    coef = np.linalg.lstsq(basis, z, rcond=None)[0]
+    return math.hypot(coef[0], coef[1]), coef[2]
+
+
+def test_the_gyro_filter_keeps_the_gait_and_takes_the_servo_staircase_out():
+    # The MPU-6050's DLPF_CFG = 3 (42 Hz): a second-order Butterworth at the physics rate.
+    # A steady rate passes as it is, from the first sample (no start-up transient); the
+    # gait's fundamental (0.625 Hz) passes whole, the 50 Hz of a PWM board's pulses is cut
+    # to |H(50 Hz)| = 1 / sqrt(1 + (50 / 42)^4) (0.58; at the physics rate, pre-warped),
+    # and a rate at 110 Hz, which 100 Hz samples would fold to 10 Hz, to a tenth.
+    sp = SimParams(imu_bandwidth_hz=42.0)
+    _, got = feed(sp, lambda t: 0.3, 1.0)
+    assert all(s.angular_velocity[2] == pytest.approx(0.3, abs=1e-12) for _, s in got)
+    for hz, gain, tol in ((0.625, 1.0, 0.002), (50.0, 1.0 / math.sqrt(1 + (50 / 42) ** 4), 0.05),
+                          (110.0, 0.0, 0.1)):
+        _, got = feed(SimParams(imu_rate_hz=240.0, imu_bandwidth_hz=42.0),
+                      lambda t: 0.2 + math.sin(2 * math.pi * hz * t), 6.0)
+        amp, mean = _amplitude(got, hz)
+        assert amp == pytest.approx(gain, abs=tol), hz
+        assert mean == pytest.approx(0.2, abs=1e-3)
+    # Off (the default), every sample is the exact rate at its step.
+    _, got = feed(SimParams(), lambda t: math.sin(2 * math.pi * 50.0 * t), 1.0)
+    assert all(s.angular_velocity[2] == math.sin(2 * math.pi * 50.0 * s.t_s) for _, s in got)
 
 
 def test_the_follower_extrapolates_then_holds():

@@ -67,6 +67,7 @@ class SimParams:
     torque-speed line from its datasheet; it then replaces servo_max_speed_rad_s,
     servo_max_torque_n_m, servo_kp_per_s and servo_deadband_rad).
     Head IMU (snake_sim.physics.sensors): imu_rate_hz, imu_latency_s (sample to delivery),
+    imu_bandwidth_hz (the gyro's digital low-pass filter, 0 = none),
     gyro_noise_rad_s (white noise std per sample), gyro_bias_rad_s (constant, every axis),
     gyro_bias_walk_rad_s_per_sqrt_s (bias random walk), imu_orientation ('exact',
     'integrated', 'absent'), sensor_seed. The defaults are the ideal sensor: exact,
@@ -117,6 +118,11 @@ class SimParams:
                                ref('physics_rate_hz', 10000.0), read_only=True)
     imu_latency_s: float = field(0.0, 'head/imu delay from sample to publication (sim time)',
                                  's', 0.0, 1.0, read_only=True)
+    imu_bandwidth_hz: float = field(0.0, "the gyro's low-pass filter (a MEMS part's DLPF): "
+                                    'second-order Butterworth at the physics rate',
+                                    'Hz', 0.0, dep('physics_rate_hz / 2', 5000.0),
+                                    high_open=True, note='0.0 = none (the exact rate)',
+                                    read_only=True)
     gyro_noise_rad_s: float = field(0.0, 'gyro white noise, std per sample', 'rad/s', 0.0, 10.0,
                                     read_only=True)
     gyro_bias_rad_s: float = field(0.0, 'gyro constant bias, every axis', 'rad/s', -10.0, 10.0,

@@ -65,14 +65,53 @@ def advance(next_t: float, period: float, now: float) -> float:
     return next_t if next_t > now else now + period
 
 
+class GyroFilter:
+    """
+    A MEMS gyro's digital low-pass filter: second-order Butterworth, run at every physics step.
+
+    A MEMS gyro samples far faster than it outputs (the MPU-6050 at 1 kHz) and filters
+    before it decimates (its DLPF_CFG: 256 to 5 Hz), so that vibration above the output
+    rate's Nyquist frequency is not folded into the rates it gives. Without it, the 50 Hz
+    staircase of a PWM servo board, sampled at 100 Hz on the physics steps, folds into the
+    gait's harmonics, which the feedback correction then learns to cancel. bandwidth_hz,
+    step_s: the corner and the physics step (bilinear transform, the corner pre-warped).
+    The first input sets the state at rest there (no start-up transient).
+    """
+
+    def __init__(self, bandwidth_hz: float, step_s: float) -> None:
+        """Set up the filter's coefficients; its state starts at the first input."""
+        k = math.tan(math.pi * bandwidth_hz * step_s)
+        norm = 1.0 / (1.0 + math.sqrt(2.0) * k + k * k)
+        self.b0 = k * k * norm
+        self.b1 = 2.0 * self.b0
+        self.a1 = 2.0 * (k * k - 1.0) * norm
+        self.a2 = (1.0 - math.sqrt(2.0) * k + k * k) * norm
+        self._z: list[list[float]] | None = None
+
+    def __call__(self, x: Vec) -> tuple[float, ...]:
+        """Filter one step's rates (rad/s, per axis); return the filtered rates."""
+        b0, b1, a1, a2 = self.b0, self.b1, self.a1, self.a2
+        if self._z is None:       # at rest at the first input: z1 = (1 - b0) x, z2 = (b0 - a2) x
+            self._z = [[(1.0 - b0) * float(v), (b0 - a2) * float(v)] for v in x]
+        out = []
+        for v, z in zip(x, self._z):
+            v = float(v)
+            y = b0 * v + z[0]
+            z[0] = b1 * v - a1 * y + z[1]
+            z[1] = b0 * v - a2 * y
+            out.append(y)
+        return tuple(out)
+
+
 class ImuModel:
     """
     The head IMU of SimParams (imu_* and gyro_* fields, sensor_seed): samples, delays, noise.
 
     Call update(t_s, read) after every physics step, read() returning the exact (quaternion
     xyzw, gyro rad/s, specific force m/s^2) in the head frame (SnakeSim.imu); it is called
-    only when a sample is due. update returns the samples whose delivery time has come,
-    oldest first. With the defaults every sample is the exact state, delivered at once.
+    only when a sample is due, or at every step with imu_bandwidth_hz (the gyro's filter,
+    GyroFilter, runs at every step). update returns the samples whose delivery time has
+    come, oldest first. With the defaults every sample is the exact state, delivered at once.
     """
 
     def __init__(self, params: 'SimParams') -> None:
@@ -91,11 +130,19 @@ class ImuModel:
         self._yaw_error = 0.0
         self._queue: collections.deque[ImuSample] = collections.deque()
         self.samples_taken = 0
+        self._filter = GyroFilter(params.imu_bandwidth_hz, params.dt_s) \
+            if params.imu_bandwidth_hz > 0.0 else None
 
     def update(self, t_s: float,
                read: typing.Callable[[], tuple[Vec, Vec, Vec]]) -> list[ImuSample]:
         """Take a sample if one is due at t_s (s); return the samples delivered by t_s."""
-        if t_s + _EPS_S >= self._next:
+        if self._filter is not None:
+            quat, gyro, acc = read()
+            gyro = self._filter(gyro)
+            if t_s + _EPS_S >= self._next:
+                self._next = advance(self._next, self.period_s, t_s)
+                self._queue.append(self.measure(t_s, quat, gyro, acc))
+        elif t_s + _EPS_S >= self._next:
             self._next = advance(self._next, self.period_s, t_s)
             self._queue.append(self.measure(t_s, *read()))
         out = []
