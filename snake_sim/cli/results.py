@@ -419,8 +419,9 @@ def markdown_nodes(data):
              '(lockstep) unless a section says otherwise. Profiles: ideal = exact IMU at 100 Hz '
              'with no delay, ideal servo (a position motor); realistic = IMU at 100 Hz, 30 ms '
              'late, gyro noise 0.01 rad/s per sample, gyro bias 0.02 rad/s, a 42 Hz gyro '
-             'filter (the MPU-6050 DLPF), no orientation, and the Hiwonder LX-16A bus servo model (0.24 deg resolution and deadband, 0.5 '
-             'deg backlash, 6.5 rad/s no-load: snake_sim.physics.servo_model, '
+             'filter (the MPU-6050 DLPF), no orientation, and the Hiwonder LX-16A bus servo '
+             'model (0.24 deg resolution and deadband, 0.5 deg backlash, 6.5 rad/s no-load: '
+             'snake_sim.physics.servo_model, '
              '[hardware.md](hardware.md)) (config/profiles/realistic.yaml). x = off / this, in '
              'the same path and profile. '
              "Lockstep is the simulation's ideal command path (each command followed from its "
