@@ -145,13 +145,14 @@ def test_feedback_with_heading_hold_stays_flat_with_a_perfect_imu():
 def test_feedback_holds_through_the_lx16a_chain():
     # The robot's path in process (bench/robot_path.py's lx16a rows): gait_node's loop, the
     # driver's chain and link on the simulation's clock, the bus board and the LX-16A servo
-    # model (resolution, deadband, backlash), at the worst of its ten frame phases (8 ms):
-    # docs/robot_path.md gives off 237.1, feedback 12.4 deg/s there, RMS 3.6.
+    # model (resolution, deadband, backlash), at the worst of its ten frame phases (4 ms
+    # with the realistic IMU's gyro filter; 8 ms before it): docs/robot_path.md gives off
+    # 237.1, feedback 11.0 deg/s there, RMS 3.3.
     from snake_sim.evaluation.pipeline import PipelineRun, run_in_process
     figures = {}
     for mode in ('off', 'feedback'):
         run = PipelineRun(mode=mode, profile='realistic', warmup_s=20.0, measure_s=8.0,
-                          sim_overrides=(('actuation', 'lx16a'), ('actuation_phase_s', 0.008),
+                          sim_overrides=(('actuation', 'lx16a'), ('actuation_phase_s', 0.004),
                                          ('actuation_baud', 115200), ('servo_profile', 'lx16a'),
                                          ('actuation_pulse_phase_s', 0.0)))
         figures[mode] = run_in_process(run)['head_yaw_rate_deg_s']
