@@ -188,11 +188,6 @@ class SerialBridge:
                 except OSError:
                     pass
 
-    def joint_targets(self, t_s: float) -> list[float]:
-        """Return the joints' angle targets at board time t_s, rad (NaN: no pulse)."""
-        with self._lock:
-            return self.board.joint_targets(t_s)
-
     def step_targets(self, t_s: float, step_s: float) -> list[float]:
         """Return the joints' mean angle targets over a step from t_s, rad (NaN: no pulse)."""
         with self._lock:
