@@ -23,8 +23,9 @@ The real snake: driver_node, gait_node, teleop_node, a joy node (and optionally 
 
 Every node runs under `namespace` and uses relative topics. driver_node gets
 config/driver.yaml, then params_file, then the port / protocol / baud / calibration_file
-arguments; it is a lifecycle node that this file configures and then activates (`ros2
-lifecycle set /<namespace>/driver_node deactivate` eases the servos to neutral).
+arguments; it is a lifecycle node started with autostart:=true, so it configures and
+activates itself (`ros2 lifecycle set /<namespace>/driver_node deactivate` eases the servos
+to neutral).
 robot_state_publisher turns the driver's joint_states into TF with the URDF from
 snake_description.urdf.build_urdf(n_segments), called in an OpaqueFunction with n_segments read
 from params_file. There is no odometry

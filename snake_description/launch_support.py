@@ -215,27 +215,26 @@ def common_arguments():
 
 def driver_actions(context):
     """
-    Return driver_node as a lifecycle node, and the launch events that configure and activate it.
+    Return driver_node as a lifecycle node that configures and activates itself.
 
     For an OpaqueFunction inside the namespaced group of robot.launch.py: reads the launch
     arguments params_file, port, protocol, baud, calibration_file and log_level. Parameters
     in order: config/driver.yaml, params_file, then the arguments (baud only when given).
-    The node starts with autostart false; configure is asked for at start, activate once
-    it is inactive, as `ros2 lifecycle set` would.
+    The node starts with autostart true: it runs configure and then activate itself, so no
+    transition depends on a service call from the launch process. Driven from here (launch_ros'
+    ChangeState events, as this file once did), a response or a transition_event that Fast
+    DDS drops before it has matched the launch's endpoints leaves the driver inactive for
+    good (ros2/rcl#1166; a CI run with 16 processes on 2 cores saw it). A bad calibration
+    still ends the node with one line, and `ros2 lifecycle set` works as before.
     """
-    import launch
-    from launch.actions import EmitEvent, RegisterEventHandler
     from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
     from launch_ros.actions import LifecycleNode
-    from launch_ros.event_handlers import OnStateTransition
-    from launch_ros.events.lifecycle import ChangeState
     from launch_ros.substitutions import FindPackageShare
-    from lifecycle_msgs.msg import Transition
 
     overrides = {'port': LaunchConfiguration('port').perform(context),
                  'protocol': LaunchConfiguration('protocol').perform(context),
                  'calibration_file': LaunchConfiguration('calibration_file').perform(context),
-                 'autostart': False}
+                 'autostart': True}
     baud = LaunchConfiguration('baud').perform(context).strip()
     if baud:
         try:
@@ -244,21 +243,12 @@ def driver_actions(context):
             raise RuntimeError(f'baud:={baud!r} is not an integer (bit/s, e.g. 9600)') from None
     driver_yaml = PathJoinSubstitution(
         [FindPackageShare(PACKAGE), 'config', 'driver.yaml']).perform(context)
-    node = LifecycleNode(
+    return [LifecycleNode(
         package=PACKAGE, executable='driver_node', name='driver_node', namespace='',
         output='screen',
         parameters=[driver_yaml, LaunchConfiguration('params_file').perform(context),
                     overrides],
-        ros_arguments=['--log-level', LaunchConfiguration('log_level').perform(context)])
-    is_driver = launch.events.matches_action(node)  # type: ignore[attr-defined]
-    configure = EmitEvent(event=ChangeState(
-        lifecycle_node_matcher=is_driver, transition_id=Transition.TRANSITION_CONFIGURE))
-    activate = RegisterEventHandler(OnStateTransition(
-        target_lifecycle_node=node, goal_state='inactive', start_state='configuring',
-        entities=[EmitEvent(event=ChangeState(
-            lifecycle_node_matcher=is_driver,
-            transition_id=Transition.TRANSITION_ACTIVATE))]))
-    return [activate, node, configure]
+        ros_arguments=['--log-level', LaunchConfiguration('log_level').perform(context)])]
 
 
 def command_chain():

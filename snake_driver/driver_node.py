@@ -33,9 +33,9 @@ ignores joint_commands, cleanup (and shutdown) applies on_shutdown and closes th
 Without autostart (the default) a bare `ros2 run` waits unconfigured: the port stays closed
 and nothing reaches the servos until `ros2 lifecycle set` configures and activates it. With
 autostart:=true it configures and activates itself at start, so the servos follow
-joint_commands at once; robot.launch.py starts it with autostart false and drives the
-transitions itself, like `ros2 lifecycle set`. See docs/driver.md for parameters, faults,
-the lifecycle and calibration.
+joint_commands at once; robot.launch.py and hil.launch.py start it that way (a transition
+asked for from the launch process can be lost: ros2/rcl#1166). See docs/driver.md for
+parameters, faults, the lifecycle and calibration.
 """
 
 import sys

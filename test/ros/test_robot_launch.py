@@ -17,8 +17,8 @@ robot.launch.py against the pty emulator of each protocol: one launch, four snak
 
 Each include runs under the protocol's name as namespace, with port:= the emulator's pty,
 protocol:=, the protocol's default calibration (calibration_file empty; the LSC's ports
-and the LX-16A's IDs count from 1), lsc with baud:=9600. Checked: the launch file
-configured and activated each driver_node (lifecycle); gait/command makes gait_node's
+and the LX-16A's IDs count from 1), lsc with baud:=9600. Checked: each driver_node
+configured and activated itself (autostart, lifecycle active); gait/command makes gait_node's
 joint_commands reach the wire (the emulator's servo follows the commanded angle through
 the calibration); /diagnostics has each driver's status with hardware_id and baud;
 `ros2 lifecycle set ... deactivate` eases the servos to neutral while the gait runs on;
