@@ -35,9 +35,13 @@ def control_missing():
 
 
 def controller_states(controller_manager='/snake/controller_manager'):
-    """Return {controller: state} from `ros2 control list_controllers`."""
-    r = ros_env.ros2('control', 'list_controllers', '-c', controller_manager, timeout=30.0,
-                     check=False)
+    """Return {controller: state} from `ros2 control list_controllers` ({} if no answer)."""
+    import subprocess
+    try:
+        r = ros_env.ros2('control', 'list_controllers', '-c', controller_manager,
+                         timeout=30.0, check=False)
+    except subprocess.TimeoutExpired:     # its response lost (see switch_controllers)
+        return {}
     out = {}
     for line in re.sub(r'\x1b\[[0-9;]*m', '', r.stdout).splitlines():
         parts = line.split()
@@ -84,3 +88,30 @@ def stream_errors(gait, sent):
             if e is not None:
                 out.append(e)
     return out
+
+
+def switch_controllers(deactivate, activate, controller_manager='/snake/controller_manager'):
+    """
+    `ros2 control switch_controllers`, until list_controllers shows the switch made.
+
+    Fast DDS can drop the response to a client it has only just matched (ros2/rcl#1166):
+    the CLI then waits for ever although the switch was made, or, when the request itself
+    was lost, nothing changed. So each try is bounded, and the controllers' states decide:
+    switched, done; not switched, ask again (three tries).
+    """
+    import subprocess
+    deactivate, activate = list(deactivate), list(activate)
+    want = {**dict.fromkeys(deactivate, 'inactive'), **dict.fromkeys(activate, 'active')}
+    tries = []
+    for _attempt in range(3):
+        try:
+            r = ros_env.ros2('control', 'switch_controllers', '-c', controller_manager,
+                             '--deactivate', *deactivate, '--activate', *activate,
+                             timeout=20.0, check=False)
+            tries.append(f'rc {r.returncode}: {(r.stdout + r.stderr).strip()[-300:]}')
+        except subprocess.TimeoutExpired:
+            tries.append('no answer in 20 s')
+        states = wait_for_controller_states(want, 10.0, controller_manager)
+        if states == want:
+            return
+    raise AssertionError(f'switch_controllers {want}: still {states} after {tries}')

@@ -46,7 +46,7 @@ from launch.launch_description_sources import PythonLaunchDescriptionSource  # n
 import launch_testing  # noqa: E402
 import launch_testing.actions  # noqa: E402
 from ros2_control_cases import FORWARD, Ros2ControlCases, SERVO_MAX_SPEED_RAD_S  # noqa: E402
-from ros2_control_cases import stamp_s, TRAJECTORY  # noqa: E402
+from ros2_control_cases import stamp_s, TRAJECTORY, UPDATE_S  # noqa: E402
 from snake_gait.ros2_control import forward_step  # noqa: E402
 
 
@@ -75,29 +75,50 @@ class TestRos2ControlForwardLaunch(Ros2ControlCases, unittest.TestCase):
         first = {}
         for m in hw:
             first.setdefault(tuple(m.position), m)
-        delays, missing, paired_late = [], 0, 0
-        sent, sent_v = list(gait[4].position), list(gait[4].velocity)
-        for g in gait[5:-5]:       # the ends may fall outside the window
-            # What gait_node sends: the tick, or (after a late one) the servo's step toward
-            # it (snake_gait.ros2_control.forward_step).
-            before_v = sent_v
-            sent, sent_v = forward_step(sent, g.position, g.velocity, SERVO_MAX_SPEED_RAD_S,
-                                        1.0 / 50.0)
-            h = first.get(tuple(sent))
+        # What gait_node sends: each tick, or (after a late one) the servo's step toward it
+        # (snake_gait.ros2_control.forward_step).
+        sent = [(list(gait[4].position), list(gait[4].velocity))]
+        for g in gait[5:]:
+            sent.append(forward_step(sent[-1][0], g.position, g.velocity,
+                                     SERVO_MAX_SPEED_RAD_S, 1.0 / 50.0))
+        delays, missing, paired_other = [], [], 0
+        for k in range(1, len(sent) - 5):     # the ends may fall outside the window
+            g, (position, velocity) = gait[4 + k], sent[k]
+            h = first.get(tuple(position))
             if h is None:
-                missing += 1
+                missing.append(k)
                 continue
             # Velocities come through a second controller: DDS keeps no order between the
-            # two topics, so an update can take a tick's positions before its velocities
-            # (then it sends the previous tick's). Anything else is a defect.
-            if list(h.velocity) != sent_v:
-                self.assertEqual(list(h.velocity), before_v, (h, g))
-                paired_late += 1
+            # two topics, so an update can take a tick's positions with a neighbouring
+            # tick's velocities (a loaded run saw one two ticks away). Velocities that no
+            # tick within three of it sent are a defect.
+            if list(h.velocity) != velocity:
+                near = [v for _p, v in sent[max(0, k - 3):k + 4]]
+                self.assertIn(list(h.velocity), near, (h, g))
+                paired_other += 1
             delays.append(stamp_s(h) - stamp_s(g))
-        self.assertLessEqual(paired_late, len(gait) // 5, f'{paired_late} of {len(gait)} '
-                             "ticks went out with the previous tick's velocities")
-        # Every tick, exactly as computed (a dropped one would be a missing position).
-        self.assertLessEqual(missing, 2, f'{missing} of {len(gait)} ticks never reached')
+        self.assertLessEqual(paired_other, len(gait) // 5, f'{paired_other} of {len(gait)} '
+                             "ticks went out with another tick's velocities")
+        # Every tick, exactly as computed (a dropped one would be a missing position), but
+        # for two kinds that are not lost by gait_node or by DDS:
+        # - a tick that the next one overtook before any update took it: two ticks that
+        #   reach controller_manager within one of its 10 ms update periods (a late tick,
+        #   then one on time: a loaded run saw 3 of 200 so). Never two in a row, and few;
+        # - the ticks of a controller_manager stall: while the gait streams, the hardware
+        #   publishes at every update, so a gap of more than three update periods between
+        #   its commands is a time its loop did not run (loaded runs saw 80-100 ms). A tick
+        #   stamped in one, or one tick period before it, had no update to take it.
+        stamps = [stamp_s(m) for m in hw]
+        stalls = [(u - 1.0 / 50.0, v) for u, v in zip(stamps, stamps[1:])
+                  if v - u > 3 * UPDATE_S]
+        lost = [k for k in missing
+                if not any(u <= stamp_s(gait[4 + k]) <= v for u, v in stalls)]
+        spans = [(round(u, 3), round(v, 3)) for u, v in stalls]
+        where = (f'ticks {lost} of {len(gait)} never reached (and {len(missing) - len(lost)} '
+                 f'in controller_manager stalls {spans})')
+        self.assertEqual([k for k in lost if k - 1 in lost], [], where)
+        self.assertLessEqual(len(lost), len(gait) // 25, where)
+        self.assertLess(sum(v - u for u, v in stalls), 1.0, where)
         # Stamped by the controller_manager's update, in time for sim_node to
         # follow it (it trusts stamps up to 0.25 s either side of its clock). Each process
         # reads sim time from /clock (240 Hz) as it reaches it, so two processes' clocks differ

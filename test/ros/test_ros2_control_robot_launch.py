@@ -30,6 +30,7 @@ import time
 import unittest
 
 from control_env import control_missing, controller_states, stream_errors
+from control_env import switch_controllers
 import pytest
 import ros_env
 
@@ -150,18 +151,16 @@ class TestRos2ControlRobotLaunch(unittest.TestCase):
                                    f'{NS}/gait_trajectory_controller/joint_trajectory')
         self._drive(1.0)
         self.assertTrue(segments)            # the gait streams while its controller is active
-        ros_env.ros2('control', 'switch_controllers', '-c', cm, '--deactivate',
-                     'gait_trajectory_controller', '--activate', 'joint_trajectory_controller',
-                     timeout=30.0)
+        switch_controllers(['gait_trajectory_controller'], ['joint_trajectory_controller'],
+                           cm)
         self._drive(1.0)                     # gait_node polls controller_manager at 5 Hz
         with self.ros.lock:
             n0 = len(segments)
         self._drive(2.0)
         with self.ros.lock:
             self.assertEqual(len(segments), n0)   # paused, not streaming into the void
-        ros_env.ros2('control', 'switch_controllers', '-c', cm, '--deactivate',
-                     'joint_trajectory_controller', '--activate', 'gait_trajectory_controller',
-                     timeout=30.0)
+        switch_controllers(['joint_trajectory_controller'], ['gait_trajectory_controller'],
+                           cm)
         self._drive(2.0)
         with self.ros.lock:
             self.assertGreater(len(segments), n0 + 20)   # and back
