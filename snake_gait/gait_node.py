@@ -204,13 +204,22 @@ class GaitNode(Node):
         # The gait as computed (the generator runs on, followed or not), for the segments.
         raw = out = tick.output
         now_s = now.nanoseconds * 1e-9
-        if self._ctrl_active and self._resume_pending and self._joints_now is not None:
-            # The first tick with the controller back (another one moved the joints): from
-            # where the joints are, on a plan fixed now (held, then faded into the gait).
-            p = self._params
-            self._fade = resume_fade(self._joints_now, now_s, p.joint_limit_rad,
-                                     p.servo_max_speed_rad_s)
-            self._resume_pending = False
+        if self._ctrl_active and self._resume_pending:
+            if self._joints_now is not None:
+                # The first tick with the controller back (another one moved the joints):
+                # from where the joints are, on a plan fixed now (held, then faded in).
+                p = self._params
+                self._fade = resume_fade(self._joints_now, now_s, p.joint_limit_rad,
+                                         p.servo_max_speed_rad_s)
+                self._resume_pending = False
+            else:
+                # Where the joints are is not known yet: streaming the gait now would move
+                # them from wherever they are to the gait's pose in one update. Nothing is
+                # streamed until joint_states come (_publish_ros2_control).
+                self.get_logger().warning(
+                    'the controller is active but no joint_states have come yet: the stream '
+                    'waits for them, so that it starts from where the joints are',
+                    throttle_duration_sec=5.0)
         if self._fade is not None:
             if self._fade.done(now_s):
                 self._fade = None
@@ -262,7 +271,9 @@ class GaitNode(Node):
         if not self._ctrl_pubs:
             return
         order = self._ctrl_order
-        if self._ctrl_active:
+        # Active, and resumed from where the joints are (not waiting for joint_states).
+        streaming = self._ctrl_active and not self._resume_pending
+        if streaming:
             positions, velocities = reorder(cmd.position, order), reorder(cmd.velocity, order)
             if 'forward_command_topic' in self._ctrl_pubs:
                 # No joint further from the last forward command than the servo goes in a
@@ -281,7 +292,7 @@ class GaitNode(Node):
             if pub is not None:
                 pub.publish(Float64MultiArray(data=positions))
         pub = self._ctrl_pubs.get('trajectory_topic')
-        if pub is not None and self._ctrl_active:
+        if pub is not None and streaming:
             pub.publish(self._trajectory(cmd, raw, order))
 
     def _trajectory(self, cmd, raw, order):

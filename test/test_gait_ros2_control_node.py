@@ -315,12 +315,59 @@ def test_the_trajectory_stream_never_steps_however_late_its_segments_arrive(ros)
         # (the stream joins the controller's hold on plan, whenever it arrives).
         slack = 0.05 if late is burst else 0.0
         worst = max(s * 0.01 / (0.01 + slack) for s in speeds)
-        assert worst <= 6.0 * 1.05, (worst, 'late' if late is burst else 'on time or first')
+        # If it fails: where (s after the first segment), and the longest gap between the
+        # segments' stamps (gait_node's ticks; a segment reaches 1 s ahead).
+        at = max(range(len(speeds)), key=speeds.__getitem__)
+        gaps = [(round(u - first_tick, 3), round(v - u, 3))
+                for (u, _p), (v, _q) in zip(segments, segments[1:])]
+        where = (f'at {sent[at][0] - first_tick:.3f} s; the longest gaps between segments '
+                 f'(s after the first, gap s): {sorted(gaps, key=lambda g: -g[1])[:3]}')
+        assert worst <= 6.0 * 1.05, (worst, 'late' if late is burst else 'on time or first',
+                                     where)
         # ... and reach the gait's targets once faded in.
         gait = dict(zip(cmds[-5].name, cmds[-5].position))
         stamp = cmds[-5].header.stamp.sec + cmds[-5].header.stamp.nanosec * 1e-9
         at = min(sent, key=lambda s: abs(s[0] - stamp))[1]
         assert max(abs(a - gait[n]) for a, n in zip(at, names)) < 0.05
+
+
+def test_an_active_controller_gets_no_stream_until_the_joints_are_known(ros):
+    # The controller is active but no joint_states have come (a late joint_state_broadcaster,
+    # or DDS that has not matched it yet): the gait's pose streamed now would move the
+    # joints from wherever they are in one update. Nothing is streamed until joint_states
+    # come; then the stream starts where they say the joints are (held, then faded in).
+    pytest.importorskip('controller_manager_msgs')   # ROS's own Python has it, the venv not
+    from controller_manager_msgs.msg import ControllerState
+    from controller_manager_msgs.srv import ListControllers
+    from snake_common.joints import joint_names
+    names = joint_names(9)
+
+    def list_controllers(_request, response):
+        response.controller = [ControllerState(name='forward_position_controller',
+                                               state='active')]
+        return response
+    ros.probe.create_service(ListControllers, 'controller_manager/list_controllers',
+                             list_controllers)
+    make_node(ros, omega=2.0, alpha=0.5, controller_manager='controller_manager',
+              forward_command_topic='forward_position_controller/commands',
+              trajectory_topic='gait_trajectory_controller/joint_trajectory')
+    fwd = ros.listen(Float64MultiArray, 'forward_position_controller/commands', 100)
+    traj = ros.listen(JointTrajectory, 'gait_trajectory_controller/joint_trajectory', 100)
+    cmds = ros.listen(JointState, 'joint_commands', 100)
+    # The gait runs and gait_node has heard that its controller is active (5 Hz polls).
+    assert ros.spin_until(lambda: len(cmds) > 50, 10.0)
+    assert not fwd and not traj
+    pose = [0.3 * (-1) ** i for i in range(len(names))]
+    joints = ros.publisher(JointState, 'joint_states')
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and not (fwd and traj):
+        joints.publish(JointState(name=names, position=pose))
+        ros.spin_for(0.02)
+    assert fwd and traj
+    # From where the joints are: the first forward command is the pose, and the segment's
+    # points hold it (RESUME_DELAY_S), whatever the gait's pose is by then.
+    assert list(fwd[0].data) == pytest.approx(pose)
+    assert list(traj[0].points[0].positions) == pytest.approx(pose)
 
 
 def test_stream_error_measures_how_late_a_sent_command_is():
