@@ -104,8 +104,8 @@ class DriverSettings:
                                        read_only=True)
     autostart: bool = field(False, 'configure and activate at start, so the servos follow '
                             'joint_commands at once (false: wait unconfigured, port closed, '
-                            'for the lifecycle transitions, e.g. `ros2 lifecycle set`; '
-                            'robot.launch.py sends them)', read_only=True)
+                            'for the lifecycle transitions, e.g. `ros2 lifecycle set`); '
+                            'robot.launch.py sets it true', read_only=True)
 
     def __post_init__(self):
         validate(self)
