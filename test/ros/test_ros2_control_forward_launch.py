@@ -120,10 +120,10 @@ class TestRos2ControlForwardLaunch(Ros2ControlCases, unittest.TestCase):
         self.assertLessEqual(len(lost), len(gait) // 25, where)
         self.assertLess(sum(v - u for u, v in stalls), 1.0, where)
         # Stamped by the controller_manager's update, in time for sim_node to
-        # follow it (it trusts stamps up to 0.25 s either side of its clock). Each process
-        # reads sim time from /clock (240 Hz) as it reaches it, so two processes' clocks differ
-        # by their delivery: a CI run saw the update's stamp two clock ticks (8.3 ms) before
-        # the gait's. Allowed: 50 ms before (a fifth of what sim_node trusts), and the median
+        # follow it (it trusts stamps up to 0.25 s either side of its clock). With
+        # ros2_control every node runs on the system clock (sim.launch.py); when they read
+        # /clock (240 Hz) a CI run saw the update's stamp two clock ticks (8.3 ms) before the
+        # gait's. Allowed: 50 ms before (a fifth of what sim_node trusts), and the median
         # not before the tick.
         delays.sort()
         self.assertGreater(delays[0], -0.05, delays[:5])
